@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.22)
+project(dexsynth VERSION 0.1.0 LANGUAGES CXX)
+include(GNUInstallDirs)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Shared libraries keep each module's private dependencies (urdfdom, assimp, ...) out of users' links.
+option(BUILD_SHARED_LIBS "Build the dexsynth modules as shared libraries" ON)
+set(CMAKE_INSTALL_RPATH "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(DEXSYNTH_BUILD_TESTS "Build the unit tests" ON)
+option(DEXSYNTH_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
+option(DEXSYNTH_WITH_MPI "Build MPI sharding (Open MPI)" OFF)
+option(DEXSYNTH_WITH_PYTHON "Build the pybind11 module" OFF)
+option(DEXSYNTH_WITH_TORCH "Build the libtorch-based learned initialiser" OFF)
+
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED CONFIG)
+
+# Flags for our own targets only, so that warnings in third-party headers stay out of the way.
+add_library(dexsynth_warnings INTERFACE)
+target_compile_options(dexsynth_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-deprecated-copy)
+install(TARGETS dexsynth_warnings EXPORT dexsynthTargets)
+
+# dexsynth_add_module(NAME SOURCES ... DEPENDS ...): one namespaced library per folder.
+function(dexsynth_add_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(dexsynth_${name} ${ARG_SOURCES})
+  add_library(dexsynth::${name} ALIAS dexsynth_${name})
+  set_target_properties(dexsynth_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME dexsynth_${name})
+  target_include_directories(dexsynth_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(dexsynth_${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE} dexsynth_warnings)
+  install(TARGETS dexsynth_${name} EXPORT dexsynthTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(geometry)
+add_subdirectory(kinematics)
+add_subdirectory(apps)
+
+if(DEXSYNTH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DEXSYNTH_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dexsynth/assets)
+install(EXPORT dexsynthTargets NAMESPACE dexsynth:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dexsynth)
+configure_package_config_file(cmake/dexsynthConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/dexsynthConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dexsynth)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/dexsynthConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dexsynthConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/dexsynthConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dexsynth)

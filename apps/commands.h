@@ -1,0 +1,11 @@
+#pragma once
+// Each command family registers its subcommands on the top-level app.
+
+#include <CLI/CLI.hpp>
+
+namespace dexsynth::cli {
+
+/// `dexsynth hand info|fk`.
+void add_hand_commands(CLI::App& app);
+
+}  // namespace dexsynth::cli

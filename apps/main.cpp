@@ -1,0 +1,27 @@
+// The dexsynth command line: one subcommand per job, `--help` on each.
+
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+#include "dexsynth/core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"dexsynth: physically stable grasp synthesis for multi-fingered hands"};
+  app.set_version_flag("--version", std::string("dexsynth ") + DEXSYNTH_VERSION);
+  app.require_subcommand(1);
+  dexsynth::cli::add_hand_commands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error);
+  } catch (const dexsynth::InputError& error) {
+    std::cerr << "dexsynth: error: " << error.what() << "\n";
+    return 2;
+  } catch (const std::exception& error) {
+    std::cerr << "dexsynth: internal error: " << error.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs the Debian packages dexsynth needs. Idempotent; run as root (or with sudo) on Debian 12.
+# Usage: scripts/install-deps.sh [--optional]   (--optional adds MPI and OSMesa rendering)
+set -euo pipefail
+
+packages=(
+  cmake ninja-build pkg-config g++ clang-format
+  libeigen3-dev liburdfdom-dev libtinyxml2-dev libconsole-bridge-dev libassimp-dev
+  libtbb-dev libcli11-dev nlohmann-json3-dev
+  libmujoco-dev libqhull-dev
+  libcgal-dev libfcl-dev libccd-dev
+  coinor-libipopt-dev libnlopt-cxx-dev libhdf5-dev
+  pybind11-dev python3-dev python3-numpy python3-h5py
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+if [[ "${1:-}" == "--optional" ]]; then
+  packages+=(libopenmpi-dev openmpi-bin libosmesa6-dev python3-matplotlib)
+fi
+
+missing=()
+for package in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$package")
+  fi
+done
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "install-deps: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+sudo_cmd=()
+if [[ $(id -u) -ne 0 ]]; then sudo_cmd=(sudo); fi
+echo "install-deps: installing ${missing[*]}"
+"${sudo_cmd[@]}" apt-get update -q
+DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,28 @@
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
+
+add_library(dexsynth_test_support INTERFACE)
+target_include_directories(dexsynth_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(dexsynth_test_support INTERFACE
+  DEXSYNTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DEXSYNTH_DEFAULT_ASSETS="${PROJECT_SOURCE_DIR}/../shared/assets")
+target_link_libraries(dexsynth_test_support INTERFACE GTest::gtest_main dexsynth_warnings)
+
+# dexsynth_add_test(NAME SOURCES ... LIBS ...): one GoogleTest binary, each TEST its own ctest entry.
+function(dexsynth_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE dexsynth_test_support ${ARG_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+add_subdirectory(geometry)
+add_subdirectory(kinematics)
+
+# A user's project finds the installed package and links the modules (tests/consumer).
+add_test(NAME install_and_consume
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_check
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
