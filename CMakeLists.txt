@@ -11,7 +11,8 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 # Shared libraries keep each module's private dependencies (urdfdom, assimp, ...) out of users' links.
 option(BUILD_SHARED_LIBS "Build the dexsynth modules as shared libraries" ON)
-set(CMAKE_INSTALL_RPATH "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}")
+# Relative, so an installed tree works wherever it is unpacked.
+set(CMAKE_INSTALL_RPATH "$ORIGIN;$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
@@ -64,7 +65,8 @@ install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dexsynth/assets)
 install(EXPORT dexsynthTargets NAMESPACE dexsynth:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dexsynth)
 configure_package_config_file(cmake/dexsynthConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/dexsynthConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dexsynth)
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dexsynth
+  PATH_VARS CMAKE_INSTALL_DATADIR)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/dexsynthConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dexsynthConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/dexsynthConfigVersion.cmake

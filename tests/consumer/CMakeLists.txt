@@ -1,0 +1,7 @@
+# A user's project: finds an installed dexsynth and links its modules.
+cmake_minimum_required(VERSION 3.22)
+project(dexsynth_consumer LANGUAGES CXX)
+find_package(dexsynth REQUIRED)
+add_executable(consumer consumer.cpp)
+target_link_libraries(consumer PRIVATE dexsynth::kinematics)
+target_compile_definitions(consumer PRIVATE DEMO_HAND="${dexsynth_ASSETS_DIR}/demo_hand/demo_hand.urdf")
