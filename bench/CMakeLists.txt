@@ -9,3 +9,4 @@ target_link_libraries(dexsynth_bench_support INTERFACE benchmark::benchmark dexs
 
 add_subdirectory(geometry)
 add_subdirectory(kinematics)
+add_subdirectory(sim)
