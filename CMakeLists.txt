@@ -51,6 +51,7 @@ endfunction()
 add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(kinematics)
+add_subdirectory(energies)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

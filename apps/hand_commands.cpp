@@ -31,8 +31,9 @@ std::vector<double> parse_values(const std::string& text, const std::string& opt
     } catch (const std::exception&) {
       used = 0;
     }
-    require_input(used > 0 && item.find_first_not_of(" \t", used) == std::string::npos && std::isfinite(value),
-                  option + ": '" + item + "' is not a finite number (expected comma-separated values)");
+    require_input(
+        used > 0 && item.find_first_not_of(" \t", used) == std::string::npos && std::isfinite(value),
+        option + ": '" + item + "' is not a finite number (expected comma-separated values)");
     values.push_back(value);
   }
   return values;
@@ -63,9 +64,8 @@ nlohmann::json hand_info_json(const HandModel& model) {
                             {"upper", finite_or_null(joint.upper)},
                             {"virtual", joint.is_virtual}};
     if (joint.is_mimic())
-      entry["mimic"] = {{"joint", joint.mimic_of},
-                        {"multiplier", joint.mimic_multiplier},
-                        {"offset", joint.mimic_offset}};
+      entry["mimic"] = {
+          {"joint", joint.mimic_of}, {"multiplier", joint.mimic_multiplier}, {"offset", joint.mimic_offset}};
     info["joints"].push_back(entry);
   }
   std::map<int, int> points_per_link;
@@ -97,7 +97,8 @@ void print_hand_info(const HandModel& model) {
             << "  q values: " << model.num_full() << " full (" << HandModel::kNumVirtual << " virtual + "
             << model.num_full() - HandModel::kNumVirtual << " URDF), " << model.num_independent()
             << " independent, " << info["num_mimic"] << " mimic\n"
-            << "  links: " << model.num_links() << ", base link " << info["base_link"].get<std::string>() << "\n"
+            << "  links: " << model.num_links() << ", base link " << info["base_link"].get<std::string>()
+            << "\n"
             << "joints (full order):\n";
   for (const auto& joint : info["joints"]) {
     std::cout << "  " << std::setw(3) << joint["full_index"].get<int>() << "  " << std::left << std::setw(28)
@@ -105,14 +106,17 @@ void print_hand_info(const HandModel& model) {
               << std::right;
     auto limit = [](const nlohmann::json& value) {
       std::ostringstream out;
-      if (value.is_null()) out << "inf";
-      else out << std::fixed << std::setprecision(4) << value.get<double>();
+      if (value.is_null())
+        out << "inf";
+      else
+        out << std::fixed << std::setprecision(4) << value.get<double>();
       return out.str();
     };
     std::cout << " [" << limit(joint["lower"]) << ", " << limit(joint["upper"]) << "]";
     if (joint.contains("mimic"))
       std::cout << "  mimic " << joint["mimic"]["joint"].get<std::string>() << " x"
-                << joint["mimic"]["multiplier"].get<double>() << " + " << joint["mimic"]["offset"].get<double>();
+                << joint["mimic"]["multiplier"].get<double>() << " + "
+                << joint["mimic"]["offset"].get<double>();
     if (joint["virtual"].get<bool>()) std::cout << "  (virtual)";
     std::cout << "\n";
   }
@@ -139,13 +143,16 @@ void add_hand_commands(CLI::App& app) {
     bool json = false;
   };
   auto info_args = std::make_shared<InfoArgs>();
-  CLI::App* info = hand->add_subcommand("info", "Joints (names, limits, mimic), links, tip links and DOF counts");
+  CLI::App* info =
+      hand->add_subcommand("info", "Joints (names, limits, mimic), links, tip links and DOF counts");
   info->add_option("urdf", info_args->urdf, "Hand URDF file")->required();
   info->add_flag("--json", info_args->json, "Print one JSON object instead of text");
   info->callback([info_args] {
     const HandModel model = HandModel::from_urdf(info_args->urdf);
-    if (info_args->json) std::cout << hand_info_json(model).dump(2) << "\n";
-    else print_hand_info(model);
+    if (info_args->json)
+      std::cout << hand_info_json(model).dump(2) << "\n";
+    else
+      print_hand_info(model);
   });
 
   struct FkArgs {
@@ -176,7 +183,8 @@ void add_hand_commands(CLI::App& app) {
       const std::vector<double> values = parse_values(fk_args->q, "--q");
       const Eigen::VectorXd given = Eigen::Map<const Eigen::VectorXd>(values.data(), values.size());
       const int expected = fk_args->independent ? model.num_independent() : model.num_full();
-      require_input(given.size() == expected, "--q: hand '" + model.name() + "' needs " + std::to_string(expected) +
+      require_input(given.size() == expected, "--q: hand '" + model.name() + "' needs " +
+                                                  std::to_string(expected) +
                                                   (fk_args->independent ? " independent" : " full") +
                                                   " values, got " + std::to_string(given.size()));
       q_full = fk_args->independent ? model.full_from_independent(given) : given;
@@ -190,9 +198,10 @@ void add_hand_commands(CLI::App& app) {
     for (int i = 0; i < model.num_links(); ++i) {
       const Eigen::Quaterniond quaternion(data.X_WL[i].linear());
       const Eigen::Vector3d p = data.X_WL[i].translation();
-      out["links"].push_back({{"name", model.link(i).name},
-                              {"position", {p.x(), p.y(), p.z()}},
-                              {"quaternion_wxyz", {quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z()}}});
+      out["links"].push_back(
+          {{"name", model.link(i).name},
+           {"position", {p.x(), p.y(), p.z()}},
+           {"quaternion_wxyz", {quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z()}}});
     }
     if (fk_args->json) {
       std::cout << out.dump(2) << "\n";

@@ -21,7 +21,9 @@ inline std::filesystem::path shared_assets() {
 }
 
 /// Assets shipped in this repository (the demo hand).
-inline std::filesystem::path project_assets() { return std::filesystem::path(DEXSYNTH_SOURCE_DIR) / "assets"; }
+inline std::filesystem::path project_assets() {
+  return std::filesystem::path(DEXSYNTH_SOURCE_DIR) / "assets";
+}
 
 inline std::filesystem::path demo_hand_urdf() { return project_assets() / "demo_hand" / "demo_hand.urdf"; }
 

@@ -1,5 +1,7 @@
 #include "dexsynth/kinematics/forward_kinematics.h"
 
+#include <cmath>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -12,38 +14,94 @@ HandData::HandData(const HandModel& model)
       X_WL(model.num_links(), Eigen::Isometry3d::Identity()),
       axis_W(model.num_links(), Eigen::Vector3d::Zero()) {}
 
-void forward_kinematics(const HandModel& model, HandData& data, const Eigen::Ref<const Eigen::VectorXd>& q_full) {
-  require_input(q_full.size() == model.num_full(),
-                "forward_kinematics: hand '" + model.name() + "' expects " + std::to_string(model.num_full()) +
-                    " joint values (full vector), got " + std::to_string(q_full.size()));
+namespace {
+
+/// For a unit axis along a coordinate axis (+-x, +-y, +-z: every joint of the shared hands), its index
+/// and sign; -1 for any other direction.
+inline int coordinate_axis(const Eigen::Vector3d& axis, double& sign) {
+  for (int k = 0; k < 3; ++k) {
+    if (axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0) {
+      sign = axis[k] > 0.0 ? 1.0 : -1.0;
+      return k;
+    }
+  }
+  return -1;
+}
+
+/// Whether a rotation is exactly the identity.
+template <typename Matrix>
+inline bool is_identity(const Matrix& R) {
+  return R(0, 0) == 1.0 && R(1, 1) == 1.0 && R(2, 2) == 1.0 && R(0, 1) == 0.0 && R(0, 2) == 0.0 &&
+         R(1, 0) == 0.0 && R(1, 2) == 0.0 && R(2, 0) == 0.0 && R(2, 1) == 0.0;
+}
+
+}  // namespace
+
+void forward_kinematics(const HandModel& model, HandData& data,
+                        const Eigen::Ref<const Eigen::VectorXd>& q_full) {
+  // The message is built only on failure: this runs in every solver iteration.
+  if (q_full.size() != model.num_full()) {
+    throw InputError("forward_kinematics: hand '" + model.name() + "' expects " +
+                     std::to_string(model.num_full()) + " joint values (full vector), got " +
+                     std::to_string(q_full.size()));
+  }
   data.q_full = q_full;
   const int num_links = model.num_links();
   for (int i = 0; i < num_links; ++i) {
     const Link& link = model.link(i);
     const Joint& joint = link.joint;
-    Eigen::Isometry3d& X_WL = data.X_WL[i];
-    // X_WL = X_WP * X_PJ * motion(q); links are topologically sorted, so X_WP is ready.
+    // X_WJ = X_WP * X_PJ; links are topologically sorted, so X_WP is ready. Plain 3x3 and 3-vector
+    // temporaries: Eigen multiplies them faster than the blocks of the 4x4 Isometry storage.
+    Eigen::Matrix3d R_WJ;
+    Eigen::Vector3d p_WJ;
     if (link.parent >= 0) {
       const Eigen::Isometry3d& X_WP = data.X_WL[link.parent];
-      X_WL.linear().noalias() = X_WP.linear() * joint.X_PJ.linear();
-      X_WL.translation() = X_WP.linear() * joint.X_PJ.translation() + X_WP.translation();
-    } else {
-      X_WL = joint.X_PJ;
-    }
-    switch (joint.type) {
-      case JointType::kFixed: data.axis_W[i].setZero(); continue;
-      case JointType::kPrismatic:
-        data.axis_W[i].noalias() = X_WL.linear() * joint.axis_J;
-        X_WL.translation() += q_full[joint.full_index] * data.axis_W[i];
-        break;
-      case JointType::kRevolute:
-      case JointType::kContinuous: {
-        data.axis_W[i].noalias() = X_WL.linear() * joint.axis_J;
-        const Eigen::Matrix3d R_JL = Eigen::AngleAxisd(q_full[joint.full_index], joint.axis_J).toRotationMatrix();
-        const Eigen::Matrix3d R_WJ = X_WL.linear();
-        X_WL.linear().noalias() = R_WJ * R_JL;
-        break;
+      const Eigen::Matrix3d R_WP = X_WP.linear();
+      // Most joint origins of real hands carry no rotation (rpy="0 0 0"): skip the product for them.
+      if (is_identity(joint.X_PJ.linear())) {
+        R_WJ = R_WP;
+      } else {
+        R_WJ.noalias() = R_WP * joint.X_PJ.linear();
       }
+      p_WJ.noalias() = R_WP * joint.X_PJ.translation();
+      p_WJ += X_WP.translation();
+    } else {
+      R_WJ = joint.X_PJ.linear();
+      p_WJ = joint.X_PJ.translation();
+    }
+    Eigen::Isometry3d& X_WL = data.X_WL[i];
+    Eigen::Vector3d& axis_W = data.axis_W[i];
+    if (joint.type == JointType::kFixed) {
+      axis_W.setZero();
+      X_WL.linear() = R_WJ;
+      X_WL.translation() = p_WJ;
+      continue;
+    }
+    const double value = q_full[joint.full_index];
+    double sign = 1.0;
+    const int k = coordinate_axis(joint.axis_J, sign);
+    if (k >= 0) {
+      axis_W = sign * R_WJ.col(k);
+    } else {
+      axis_W.noalias() = R_WJ * joint.axis_J;
+    }
+    if (joint.type == JointType::kPrismatic) {
+      X_WL.linear() = R_WJ;
+      X_WL.translation() = p_WJ + value * axis_W;
+      continue;
+    }
+    // Revolute or continuous: R_WL = R_WJ * Rot(axis_J, value).
+    X_WL.translation() = p_WJ;
+    if (k >= 0) {
+      // About coordinate axis k only the other two columns turn: e_a -> c e_a + s e_b, e_b -> c e_b - s e_a.
+      const double s = sign * std::sin(value), c = std::cos(value);
+      const int a = (k + 1) % 3, b = (k + 2) % 3;
+      X_WL.linear().col(k) = R_WJ.col(k);
+      X_WL.linear().col(a) = c * R_WJ.col(a) + s * R_WJ.col(b);
+      X_WL.linear().col(b) = c * R_WJ.col(b) - s * R_WJ.col(a);
+    } else {
+      const Eigen::Matrix3d R_JL = Eigen::AngleAxisd(value, joint.axis_J).toRotationMatrix();
+      X_WL.linear().noalias() = R_WJ * R_JL;
     }
   }
 }
@@ -108,9 +166,9 @@ Points3 posed_point_cloud(const HandModel& model, const HandData& data) {
 }
 
 std::vector<HandData> forward_kinematics_batch(const HandModel& model, const Eigen::MatrixXd& Q_full) {
-  require_input(Q_full.cols() == model.num_full(),
-                "forward_kinematics_batch: hand '" + model.name() + "' expects " +
-                    std::to_string(model.num_full()) + " columns, got " + std::to_string(Q_full.cols()));
+  require_input(Q_full.cols() == model.num_full(), "forward_kinematics_batch: hand '" + model.name() +
+                                                       "' expects " + std::to_string(model.num_full()) +
+                                                       " columns, got " + std::to_string(Q_full.cols()));
   std::vector<HandData> batch(Q_full.rows(), HandData(model));
   tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, Q_full.rows()), [&](const auto& range) {
     for (Eigen::Index i = range.begin(); i != range.end(); ++i)
@@ -120,9 +178,9 @@ std::vector<HandData> forward_kinematics_batch(const HandModel& model, const Eig
 }
 
 Points3 posed_point_cloud_batch(const HandModel& model, const Eigen::MatrixXd& Q_full) {
-  require_input(Q_full.cols() == model.num_full(),
-                "posed_point_cloud_batch: hand '" + model.name() + "' expects " +
-                    std::to_string(model.num_full()) + " columns, got " + std::to_string(Q_full.cols()));
+  require_input(Q_full.cols() == model.num_full(), "posed_point_cloud_batch: hand '" + model.name() +
+                                                       "' expects " + std::to_string(model.num_full()) +
+                                                       " columns, got " + std::to_string(Q_full.cols()));
   const int n = model.point_cloud().size();
   Points3 p_W(Q_full.rows() * n, 3);
   tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, Q_full.rows()), [&](const auto& range) {

@@ -21,10 +21,14 @@ namespace dexsynth {
 
 const char* to_string(JointType type) {
   switch (type) {
-    case JointType::kFixed: return "fixed";
-    case JointType::kRevolute: return "revolute";
-    case JointType::kContinuous: return "continuous";
-    case JointType::kPrismatic: return "prismatic";
+    case JointType::kFixed:
+      return "fixed";
+    case JointType::kRevolute:
+      return "revolute";
+    case JointType::kContinuous:
+      return "continuous";
+    case JointType::kPrismatic:
+      return "prismatic";
   }
   return "unknown";
 }
@@ -72,9 +76,9 @@ Eigen::VectorXd HandModel::independent_upper() const {
 }
 
 Eigen::VectorXd HandModel::full_from_independent(const Eigen::Ref<const Eigen::VectorXd>& q) const {
-  require_input(q.size() == num_independent(), "hand '" + name_ + "': expected " +
-                                                   std::to_string(num_independent()) +
-                                                   " independent joint values, got " + std::to_string(q.size()));
+  require_input(q.size() == num_independent(),
+                "hand '" + name_ + "': expected " + std::to_string(num_independent()) +
+                    " independent joint values, got " + std::to_string(q.size()));
   Eigen::VectorXd q_full(num_full());
   for (int i = 0; i < num_full(); ++i) {
     const Joint& joint = links_[full_joint_links_[i]].joint;
@@ -88,7 +92,8 @@ Eigen::VectorXd HandModel::independent_from_full(const Eigen::Ref<const Eigen::V
                                                  " joint values (full vector), got " +
                                                  std::to_string(q_full.size()));
   Eigen::VectorXd q(num_independent());
-  for (int i = 0; i < num_independent(); ++i) q[i] = q_full[links_[independent_joint_links_[i]].joint.full_index];
+  for (int i = 0; i < num_independent(); ++i)
+    q[i] = q_full[links_[independent_joint_links_[i]].joint.full_index];
   return q;
 }
 
@@ -230,7 +235,8 @@ class HandModelBuilder {
   }
 
   void add_virtual_chain() {
-    const char* names[6] = {"virtual_x", "virtual_y", "virtual_z", "virtual_roll", "virtual_pitch", "virtual_yaw"};
+    const char* names[6] = {"virtual_x",    "virtual_y",     "virtual_z",
+                            "virtual_roll", "virtual_pitch", "virtual_yaw"};
     for (int i = 0; i < 5; ++i) {
       Link link;
       link.name = std::string(names[i]) + "_link";
@@ -241,7 +247,8 @@ class HandModelBuilder {
       model_.links_.push_back(std::move(link));
     }
     yaw_joint_ = virtual_joint(names[5], 5);
-    for (const char* name : names) reserved_names_.insert(name), reserved_names_.insert(std::string(name) + "_link");
+    for (const char* name : names)
+      reserved_names_.insert(name), reserved_names_.insert(std::string(name) + "_link");
   }
 
   Joint virtual_joint(const std::string& name, int axis) const {
@@ -268,13 +275,15 @@ class HandModelBuilder {
       link.joint = yaw_joint_;
       model_.base_link_ = model_.num_links();
     } else {
-      require_input(!reserved_names_.count(urdf_joint->name),
-                    where("joint '" + urdf_joint->name + "'") + ": name clashes with a virtual joint of dexsynth");
+      require_input(
+          !reserved_names_.count(urdf_joint->name),
+          where("joint '" + urdf_joint->name + "'") + ": name clashes with a virtual joint of dexsynth");
       link.joint = convert_joint(*urdf_joint);
     }
     require_input(!reserved_names_.count(link_name),
                   where("link '" + link_name + "'") + ": name clashes with a virtual link of dexsynth");
-    for (const auto& visual : urdf_link->visual_array) add_geometry(link, *visual->geometry, visual->origin, false);
+    for (const auto& visual : urdf_link->visual_array)
+      add_geometry(link, *visual->geometry, visual->origin, false);
     for (const auto& collision : urdf_link->collision_array)
       add_geometry(link, *collision->geometry, collision->origin, true);
     const int index = model_.num_links();
@@ -283,7 +292,8 @@ class HandModelBuilder {
     for (const RawJoint& raw : raw_joints) {
       if (raw.parent != link_name) continue;
       const urdf::JointConstSharedPtr child_joint = urdf_model.getJoint(raw.name);
-      require_input(child_joint != nullptr, where("joint '" + raw.name + "'") + ": not understood by urdfdom");
+      require_input(child_joint != nullptr,
+                    where("joint '" + raw.name + "'") + ": not understood by urdfdom");
       add_urdf_subtree(urdf_model, raw_joints, raw.child, index, child_joint.get());
     }
   }
@@ -294,17 +304,29 @@ class HandModelBuilder {
     joint.name = source.name;
     joint.X_PJ = to_isometry(source.parent_to_joint_origin_transform);
     switch (source.type) {
-      case urdf::Joint::REVOLUTE: joint.type = JointType::kRevolute; break;
-      case urdf::Joint::CONTINUOUS: joint.type = JointType::kContinuous; break;
-      case urdf::Joint::PRISMATIC: joint.type = JointType::kPrismatic; break;
-      case urdf::Joint::FIXED: joint.type = JointType::kFixed; break;
-      case urdf::Joint::FLOATING: throw InputError(at + ": floating joints cannot be modelled");
-      case urdf::Joint::PLANAR: throw InputError(at + ": planar joints cannot be modelled");
-      default: throw InputError(at + ": unknown joint type");
+      case urdf::Joint::REVOLUTE:
+        joint.type = JointType::kRevolute;
+        break;
+      case urdf::Joint::CONTINUOUS:
+        joint.type = JointType::kContinuous;
+        break;
+      case urdf::Joint::PRISMATIC:
+        joint.type = JointType::kPrismatic;
+        break;
+      case urdf::Joint::FIXED:
+        joint.type = JointType::kFixed;
+        break;
+      case urdf::Joint::FLOATING:
+        throw InputError(at + ": floating joints cannot be modelled");
+      case urdf::Joint::PLANAR:
+        throw InputError(at + ": planar joints cannot be modelled");
+      default:
+        throw InputError(at + ": unknown joint type");
     }
     if (!joint.is_movable()) return joint;
     const Eigen::Vector3d axis(source.axis.x, source.axis.y, source.axis.z);
-    require_input(axis.allFinite() && axis.norm() > 1e-12, at + ": <axis xyz> is zero; a moving joint needs a direction");
+    require_input(axis.allFinite() && axis.norm() > 1e-12,
+                  at + ": <axis xyz> is zero; a moving joint needs a direction");
     joint.axis_J = axis.normalized();
     if (joint.type != JointType::kContinuous) {
       require_input(source.limits != nullptr, at + ": a " + std::string(to_string(joint.type)) +
@@ -400,15 +422,16 @@ class HandModelBuilder {
         piece.shape = Shape::from_mesh(loaded, file.string());
         break;
       }
-      default: throw InputError(at + ": unsupported geometry type");
+      default:
+        throw InputError(at + ": unsupported geometry type");
     }
     (is_collision ? link.collisions : link.visuals).push_back(std::move(piece));
   }
 
   std::shared_ptr<const TriangleMesh> load_cached_mesh(const std::filesystem::path& file,
                                                        const Eigen::Vector3d& scale) {
-    const std::string key = file.string() + "|" + std::to_string(scale.x()) + "," + std::to_string(scale.y()) +
-                            "," + std::to_string(scale.z());
+    const std::string key = file.string() + "|" + std::to_string(scale.x()) + "," +
+                            std::to_string(scale.y()) + "," + std::to_string(scale.z());
     auto found = mesh_cache_.find(key);
     if (found != mesh_cache_.end()) return found->second;
     auto mesh = std::make_shared<const TriangleMesh>(load_mesh(file, scale));
@@ -457,7 +480,8 @@ class HandModelBuilder {
     }
     for (int link_index : model_.full_joint_links_) {
       Joint& joint = model_.links_[link_index].joint;
-      if (joint.is_mimic()) joint.independent_index = model_.links_[link_of_joint[joint.mimic_of]].joint.independent_index;
+      if (joint.is_mimic())
+        joint.independent_index = model_.links_[link_of_joint[joint.mimic_of]].joint.independent_index;
     }
   }
 
@@ -467,7 +491,8 @@ class HandModelBuilder {
   void add_finger_tips() {
     std::vector<bool> geometry_below(model_.num_links(), false);
     for (int i = model_.num_links() - 1; i > model_.base_link_; --i)
-      if (geometry_below[i] || model_.links_[i].has_geometry()) geometry_below[model_.links_[i].parent] = true;
+      if (geometry_below[i] || model_.links_[i].has_geometry())
+        geometry_below[model_.links_[i].parent] = true;
     std::vector<int> finger_links;
     for (int i = model_.base_link_ + 1; i < model_.num_links(); ++i) {
       if (!model_.links_[i].has_geometry() || geometry_below[i]) continue;
@@ -513,7 +538,8 @@ class HandModelBuilder {
     const std::vector<LinkGeometry>& pieces = link.visuals.empty() ? link.collisions : link.visuals;
     std::vector<double> areas;
     double total_area = 0.0;
-    for (const LinkGeometry& piece : pieces) areas.push_back(piece.shape.surface_area()), total_area += areas.back();
+    for (const LinkGeometry& piece : pieces)
+      areas.push_back(piece.shape.surface_area()), total_area += areas.back();
     SurfaceSamples samples;
     samples.points.resize(count, 3);
     samples.normals.resize(count, 3);
@@ -526,7 +552,8 @@ class HandModelBuilder {
       const SurfaceSamples piece_samples = sample_surface(pieces[k].shape, piece_count, random);
       for (int i = 0; i < piece_count; ++i) {
         samples.points.row(filled + i) = pieces[k].X_LG * Eigen::Vector3d(piece_samples.points.row(i));
-        samples.normals.row(filled + i) = pieces[k].X_LG.linear() * Eigen::Vector3d(piece_samples.normals.row(i));
+        samples.normals.row(filled + i) =
+            pieces[k].X_LG.linear() * Eigen::Vector3d(piece_samples.normals.row(i));
       }
       filled += piece_count;
     }
@@ -539,7 +566,8 @@ class HandModelBuilder {
     model_.supporting_joint_links_.resize(model_.num_links());
     for (int i = 0; i < model_.num_links(); ++i) {
       const Link& link = model_.links_[i];
-      std::vector<int> path = link.parent >= 0 ? model_.supporting_joint_links_[link.parent] : std::vector<int>{};
+      std::vector<int> path =
+          link.parent >= 0 ? model_.supporting_joint_links_[link.parent] : std::vector<int>{};
       if (link.joint.is_movable()) path.push_back(i);
       model_.supporting_joint_links_[i] = std::move(path);
     }

@@ -14,6 +14,7 @@ int main() {
   // index_mcp sits at (0.005, 0.022, 0.05) in the palm frame.
   const Eigen::Vector3d p = data.X_WL[hand.find_link("index_proximal")].translation();
   const bool ok = (p - Eigen::Vector3d(0.105, 0.022, 0.05)).norm() < 1e-12 && hand.num_full() == 15;
-  std::cout << "consumer: " << hand.name() << " index_proximal at " << p.transpose() << (ok ? " ok" : " WRONG") << "\n";
+  std::cout << "consumer: " << hand.name() << " index_proximal at " << p.transpose()
+            << (ok ? " ok" : " WRONG") << "\n";
   return ok ? 0 : 1;
 }

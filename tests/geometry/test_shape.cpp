@@ -4,8 +4,8 @@
 #include <fstream>
 #include <numbers>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/geometry/shape.h"
@@ -112,7 +112,8 @@ TEST(Shape, CylinderCapSamplesAreUniformOverTheDisc) {
   const Shape cylinder = Shape::cylinder(0.02, 1e-6);  // nearly all area on the caps
   const SurfaceSamples samples = sample_surface(cylinder, 40000, random);
   int inside_half_radius = 0;
-  for (int i = 0; i < 40000; ++i) inside_half_radius += std::hypot(samples.points(i, 0), samples.points(i, 1)) < 0.01;
+  for (int i = 0; i < 40000; ++i)
+    inside_half_radius += std::hypot(samples.points(i, 0), samples.points(i, 1)) < 0.01;
   EXPECT_NEAR(inside_half_radius / 40000.0, 0.25, 0.01);  // 4.6 sigma
 }
 
@@ -144,12 +145,14 @@ TEST(MeshLoading, AsciiAndBinaryStlAgree) {
     ascii += " facet normal 0 0 0\n  outer loop\n";
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d v = cube.vertices.row(cube.faces(f, k));
-      ascii += "   vertex " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
+      ascii += "   vertex " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " +
+               std::to_string(v.z()) + "\n";
     }
     ascii += "  endloop\n endfacet\n";
   }
   ascii += "endsolid cube\n";
-  const TriangleMesh from_ascii = load_mesh(write_temp_file("cube_ascii.stl", ascii), Eigen::Vector3d(2, 2, 2));
+  const TriangleMesh from_ascii =
+      load_mesh(write_temp_file("cube_ascii.stl", ascii), Eigen::Vector3d(2, 2, 2));
   EXPECT_EQ(from_ascii.num_faces(), 12);
   // assimp stores coordinates as float: about 1e-7 relative.
   EXPECT_NEAR(signed_volume(from_ascii), 8 * 0.02 * 0.04 * 0.06, 1e-6 * 8 * 0.02 * 0.04 * 0.06);
@@ -160,7 +163,8 @@ TEST(MeshLoading, AsciiAndBinaryStlAgree) {
   for (int f = 0; f < cube.num_faces(); ++f) {
     float values[12] = {0, 0, 0};
     for (int k = 0; k < 3; ++k)
-      for (int c = 0; c < 3; ++c) values[3 + 3 * k + c] = static_cast<float>(cube.vertices(cube.faces(f, k), c));
+      for (int c = 0; c < 3; ++c)
+        values[3 + 3 * k + c] = static_cast<float>(cube.vertices(cube.faces(f, k), c));
     binary.append(reinterpret_cast<const char*>(values), sizeof(values));
     binary.append(2, '\0');
   }

@@ -5,8 +5,8 @@
 #include <fstream>
 #include <map>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "dexsynth/core/derivative_check.h"
 #include "dexsynth/core/error.h"
@@ -32,7 +32,8 @@ Eigen::VectorXd random_configuration(const HandModel& model, Random& random) {
   Eigen::VectorXd q(model.num_independent());
   const Eigen::VectorXd lower = model.independent_lower(), upper = model.independent_upper();
   for (int i = 0; i < q.size(); ++i) {
-    const double lo = std::isfinite(lower[i]) ? lower[i] : -M_PI, hi = std::isfinite(upper[i]) ? upper[i] : M_PI;
+    const double lo = std::isfinite(lower[i]) ? lower[i] : -M_PI,
+                 hi = std::isfinite(upper[i]) ? upper[i] : M_PI;
     q[i] = random.uniform(lo, hi);
   }
   for (int i = 0; i < 3; ++i) q[i] = random.uniform(-0.3, 0.3);  // base within 30 cm
@@ -44,8 +45,9 @@ TEST(HandModel, SharedHandsHaveTheExpectedCoordinates) {
     std::string label;
     int full, independent, tips;
   };
-  const Expected expected[] = {{"allegro_left", 22, 22, 4}, {"allegro_right", 22, 22, 4}, {"barrett", 14, 14, 3},
-                               {"shadow_right", 30, 30, 5}, {"shadow_left", 30, 30, 5},   {"leap_right", 22, 22, 4},
+  const Expected expected[] = {{"allegro_left", 22, 22, 4},  {"allegro_right", 22, 22, 4},
+                               {"barrett", 14, 14, 3},       {"shadow_right", 30, 30, 5},
+                               {"shadow_left", 30, 30, 5},   {"leap_right", 22, 22, 4},
                                {"inspire_right", 18, 12, 5}, {"inspire_left", 18, 12, 5}};
   for (const Expected& e : expected) {
     const HandModel& model = shared_hand(e.label);
@@ -115,17 +117,18 @@ TEST(ForwardKinematics, BasePoseIsTranslationThenIntrinsicXYZ) {
   Eigen::VectorXd q = model.canonical_full_configuration();
   q.head<6>() << 0.1, -0.2, 0.3, 0.4, -0.5, 0.6;
   forward_kinematics(model, data, q);
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()) *
-                             Eigen::AngleAxisd(-0.5, Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ()))
-                                .toRotationMatrix();
+  const Eigen::Matrix3d R =
+      (Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(-0.5, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ()))
+          .toRotationMatrix();
   const Eigen::Isometry3d& X_WB = data.X_WL[model.base_link()];
   EXPECT_LT((X_WB.linear() - R).cwiseAbs().maxCoeff(), 1e-15);
   EXPECT_LT((X_WB.translation() - Eigen::Vector3d(0.1, -0.2, 0.3)).norm(), 1e-15);
   // A finger joint in the palm frame: index_mcp sits at (0.005, 0.022, 0.05) in the URDF.
   const int index_proximal = model.find_link("index_proximal");
-  EXPECT_LT((X_WB.inverse() * data.X_WL[index_proximal].translation() - Eigen::Vector3d(0.005, 0.022, 0.05)).norm(),
-            1e-15);
+  EXPECT_LT(
+      (X_WB.inverse() * data.X_WL[index_proximal].translation() - Eigen::Vector3d(0.005, 0.022, 0.05)).norm(),
+      1e-15);
 }
 
 /// Worst relative error of point and rotational Jacobians against central differences, over `samples`
@@ -262,7 +265,8 @@ TEST(PointCloud, BatchMatchesSingleAndIsDeterministic) {
   const HandModel& model = shared_hand("leap_right");
   Random random(8);
   Eigen::MatrixXd Q(16, model.num_full());
-  for (int i = 0; i < 16; ++i) Q.row(i) = model.full_from_independent(random_configuration(model, random)).transpose();
+  for (int i = 0; i < 16; ++i)
+    Q.row(i) = model.full_from_independent(random_configuration(model, random)).transpose();
   const Points3 batch = posed_point_cloud_batch(model, Q);
   const std::vector<HandData> datas = forward_kinematics_batch(model, Q);
   for (int i = 0; i < 16; ++i) {
@@ -306,7 +310,8 @@ class TemporaryUrdf {
   std::filesystem::path dir_, path_;
 };
 
-const std::string kLink = R"(<link name="%s"><collision><geometry><sphere radius="0.01"/></geometry></collision></link>
+const std::string kLink =
+    R"(<link name="%s"><collision><geometry><sphere radius="0.01"/></geometry></collision></link>
 )";
 
 std::string link(const std::string& name) {
@@ -315,9 +320,11 @@ std::string link(const std::string& name) {
 }
 
 std::string joint(const std::string& name, const std::string& type, const std::string& parent,
-                  const std::string& child, const std::string& extra = R"(<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>)") {
-  return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent + "\"/><child link=\"" + child +
-         "\"/>" + extra + "</joint>\n";
+                  const std::string& child,
+                  const std::string& extra =
+                      R"(<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>)") {
+  return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent +
+         "\"/><child link=\"" + child + "\"/>" + extra + "</joint>\n";
 }
 
 void expect_refused(const std::string& body, const std::vector<std::string>& fragments) {
@@ -329,7 +336,8 @@ void expect_refused(const std::string& body, const std::vector<std::string>& fra
     const std::string message = error.what();
     EXPECT_NE(message.find(urdf.path().string()), std::string::npos) << message;
     for (const std::string& fragment : fragments) {
-      EXPECT_NE(message.find(fragment), std::string::npos) << "missing \"" << fragment << "\" in: " << message;
+      EXPECT_NE(message.find(fragment), std::string::npos)
+          << "missing \"" << fragment << "\" in: " << message;
     }
   }
 }
@@ -343,21 +351,28 @@ TEST(BadUrdf, RefusalsNameTheElementAndTheFile) {
                  {"joint 'b'", "two parents", "kinematic loop"});
   expect_refused(base + joint("a", "revolute", "palm", "finger") + joint("b", "revolute", "finger", "palm"),
                  {"kinematic loop"});
-  expect_refused(base + joint("a", "revolute", "palm", "finger", R"(<axis xyz="0 0 1"/><limit lower="1" upper="-1" effort="1" velocity="1"/>)"),
-                 {"joint 'a'", "greater than upper"});
-  expect_refused(base + joint("a", "revolute", "palm", "finger", R"(<axis xyz="0 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>)"),
-                 {"joint 'a'", "zero"});
   expect_refused(base + joint("a", "revolute", "palm", "finger",
-                              R"(<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="nothing"/>)"),
-                 {"joint 'a'", "'nothing'"});
-  expect_refused(link("palm") +
-                     R"(<link name="finger"><collision><geometry><mesh filename="missing/tip.stl"/></geometry></collision></link>)" +
-                     joint("a", "revolute", "palm", "finger"),
-                 {"link 'finger' collision", "missing/tip.stl", "not found"});
+                              R"(<axis xyz="0 0 1"/><limit lower="1" upper="-1" effort="1" velocity="1"/>)"),
+                 {"joint 'a'", "greater than upper"});
+  expect_refused(base + joint("a", "revolute", "palm", "finger",
+                              R"(<axis xyz="0 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>)"),
+                 {"joint 'a'", "zero"});
+  expect_refused(
+      base +
+          joint(
+              "a", "revolute", "palm", "finger",
+              R"(<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="nothing"/>)"),
+      {"joint 'a'", "'nothing'"});
+  expect_refused(
+      link("palm") +
+          R"(<link name="finger"><collision><geometry><mesh filename="missing/tip.stl"/></geometry></collision></link>)" +
+          joint("a", "revolute", "palm", "finger"),
+      {"link 'finger' collision", "missing/tip.stl", "not found"});
   expect_refused(base + joint("virtual_x", "revolute", "palm", "finger"), {"virtual_x", "clashes"});
   expect_refused("<link name=\"palm\"", {"not valid XML"});
   expect_refused("", {"No link elements"});
-  expect_refused(link("palm") + "<link name=\"finger\"/>" + joint("a", "revolute", "palm", "finger", R"(<axis xyz="0 0 1"/>)"),
+  expect_refused(link("palm") + "<link name=\"finger\"/>" +
+                     joint("a", "revolute", "palm", "finger", R"(<axis xyz="0 0 1"/>)"),
                  {"does not specify limits", "[a]"});
 }
 
@@ -377,8 +392,10 @@ TEST(BadUrdf, MissingFileAndMissingVisualMesh) {
 
 TEST(UrdfPaths, PackageUrisAsciiStlAndScale) {
   // package://demo_pkg/meshes/cube.stl, with the URDF in demo_pkg/urdf/: the package is an ancestor.
-  TemporaryUrdf urdf(R"(<link name="palm"><collision><geometry><mesh filename="package://demo_pkg/meshes/cube.stl" scale="0.5 0.5 0.5"/></geometry></collision></link>
-)", "hand.urdf");
+  TemporaryUrdf urdf(
+      R"(<link name="palm"><collision><geometry><mesh filename="package://demo_pkg/meshes/cube.stl" scale="0.5 0.5 0.5"/></geometry></collision></link>
+)",
+      "hand.urdf");
   const std::filesystem::path package = urdf.dir() / "demo_pkg";
   std::filesystem::create_directories(package / "urdf");
   std::filesystem::create_directories(package / "meshes");
@@ -389,8 +406,8 @@ TEST(UrdfPaths, PackageUrisAsciiStlAndScale) {
   for (int f = 0; f < cube.num_faces(); ++f) {
     stl << "facet normal 0 0 0\nouter loop\n";
     for (int k = 0; k < 3; ++k)
-      stl << "vertex " << cube.vertices(cube.faces(f, k), 0) << " " << cube.vertices(cube.faces(f, k), 1) << " "
-          << cube.vertices(cube.faces(f, k), 2) << "\n";
+      stl << "vertex " << cube.vertices(cube.faces(f, k), 0) << " " << cube.vertices(cube.faces(f, k), 1)
+          << " " << cube.vertices(cube.faces(f, k), 2) << "\n";
     stl << "endloop\nendfacet\n";
   }
   stl << "endsolid cube\n";

@@ -30,9 +30,9 @@ struct DerivativeCheckResult {
 /// Compares `analytic` (m x n) with central differences of `function` (R^n -> R^m) at `x`, step
 /// h_j = step * max(1, |x_j|). Errors are relative to the largest analytic entry (at least `floor`), so
 /// entries that should be zero are held to the same standard as the rest.
-inline DerivativeCheckResult check_derivatives(const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& function,
-                                               const Eigen::VectorXd& x, const Eigen::MatrixXd& analytic,
-                                               double step = 1e-6, double floor = 1e-12) {
+inline DerivativeCheckResult check_derivatives(
+    const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& function, const Eigen::VectorXd& x,
+    const Eigen::MatrixXd& analytic, double step = 1e-6, double floor = 1e-12) {
   DerivativeCheckResult result;
   result.numeric.resize(analytic.rows(), analytic.cols());
   Eigen::VectorXd x_step = x;

@@ -15,9 +15,9 @@ namespace dexsynth {
 struct HandData {
   explicit HandData(const HandModel& model);
 
-  Eigen::VectorXd q_full;                  ///< the configuration last evaluated (size num_full)
-  std::vector<Eigen::Isometry3d> X_WL;     ///< pose of every link in world
-  std::vector<Eigen::Vector3d> axis_W;     ///< every link's joint axis in world (unit; zero if fixed)
+  Eigen::VectorXd q_full;               ///< the configuration last evaluated (size num_full)
+  std::vector<Eigen::Isometry3d> X_WL;  ///< pose of every link in world
+  std::vector<Eigen::Vector3d> axis_W;  ///< every link's joint axis in world (unit; zero if fixed)
 };
 
 /// Which coordinates the Jacobian columns refer to.
@@ -27,7 +27,8 @@ enum class Coordinates {
 };
 
 /// Poses every link for q_full (size num_full()).
-void forward_kinematics(const HandModel& model, HandData& data, const Eigen::Ref<const Eigen::VectorXd>& q_full);
+void forward_kinematics(const HandModel& model, HandData& data,
+                        const Eigen::Ref<const Eigen::VectorXd>& q_full);
 
 /// Translational Jacobian of the point P fixed on `link` at p_LP (link frame), at the configuration last
 /// passed to forward_kinematics: dp_WP/dq. J_WP is resized to 3 x (num_independent or num_full).

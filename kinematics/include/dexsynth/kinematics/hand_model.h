@@ -28,9 +28,9 @@ const char* to_string(JointType type);
 struct Joint {
   std::string name;
   JointType type = JointType::kFixed;
-  Eigen::Vector3d axis_J = Eigen::Vector3d::UnitZ();  ///< unit axis in the joint frame J (= child frame)
+  Eigen::Vector3d axis_J = Eigen::Vector3d::UnitZ();       ///< unit axis in the joint frame J (= child frame)
   Eigen::Isometry3d X_PJ = Eigen::Isometry3d::Identity();  ///< parent link frame to J at zero position
-  int full_index = -1;         ///< index in q_full; -1 for a fixed joint
+  int full_index = -1;                                     ///< index in q_full; -1 for a fixed joint
   int independent_index = -1;  ///< index in q of this joint, or of its leader for a mimic follower
   double lower = -std::numeric_limits<double>::infinity();  ///< limits; infinite for continuous joints
   double upper = std::numeric_limits<double>::infinity();
@@ -63,9 +63,9 @@ struct Link {
 
 /// The distal end of a finger, found from the geometry (see HandModel::tip_links()).
 struct FingerTip {
-  int tip_link = -1;        ///< the virtual tip link
-  int finger_link = -1;     ///< the link with geometry it is fixed to
-  Eigen::Vector3d p_LT;     ///< tip point in the finger link's frame
+  int tip_link = -1;     ///< the virtual tip link
+  int finger_link = -1;  ///< the link with geometry it is fixed to
+  Eigen::Vector3d p_LT;  ///< tip point in the finger link's frame
 };
 
 /// The paper's robot point cloud: points fixed on links, in a fixed order (grouped by link).
@@ -76,9 +76,9 @@ struct HandPointCloud {
 };
 
 struct HandModelOptions {
-  int samples_per_link = 512;           ///< area-weighted samples on each link's surface
-  int point_cloud_size = 512;           ///< points kept by farthest-point sampling over the union
-  std::uint64_t seed = 0;               ///< seed of the surface sampling
+  int samples_per_link = 512;              ///< area-weighted samples on each link's surface
+  int point_cloud_size = 512;              ///< points kept by farthest-point sampling over the union
+  std::uint64_t seed = 0;                  ///< seed of the surface sampling
   double virtual_translation_limit = 1.0;  ///< |x|, |y|, |z| bounds of the base in metres
   double virtual_rotation_limit = 3.141592653589793;  ///< |roll|, |pitch|, |yaw| bounds in radians
   /// Extra directories searched for `package://NAME/...` meshes (ROS_PACKAGE_PATH is searched too).
@@ -99,7 +99,8 @@ class HandModel {
   const std::vector<std::string>& warnings() const { return warnings_; }
 
   /// Links in topological order (a parent before its children); the first five are the virtual
-  /// chain (x, y, z, roll, pitch; the yaw joint carries the URDF root), then the URDF root, the URDF links depth first, and the virtual tip links last.
+  /// chain (x, y, z, roll, pitch; the yaw joint carries the URDF root), then the URDF root, the URDF links
+  /// depth first, and the virtual tip links last.
   const std::vector<Link>& links() const { return links_; }
   int num_links() const { return static_cast<int>(links_.size()); }
   const Link& link(int index) const { return links_[index]; }

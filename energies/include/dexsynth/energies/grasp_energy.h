@@ -1,0 +1,81 @@
+#pragma once
+// The weighted sum of energy terms, contact candidates, and the ranking of grasps.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "dexsynth/core/random.h"
+#include "dexsynth/energies/terms.h"
+
+namespace dexsynth {
+
+/// Candidate contact points on each finger's distal link, generated from its geometry: farthest-point
+/// samples of the link's collision surface (visual when it has no collision geometry).
+struct ContactCandidates {
+  std::vector<std::vector<LinkPoint>> per_finger;  ///< one list per HandModel::finger_tips() entry
+
+  /// `per_finger` candidates on each finger link, seeded.
+  static ContactCandidates from_hand(const HandModel& hand, int per_finger = 24, std::uint64_t seed = 0);
+  int num_fingers() const { return static_cast<int>(per_finger.size()); }
+  /// The contact set picking candidate choice[f] on finger f.
+  std::vector<LinkPoint> select(const std::vector<int>& choice) const;
+};
+
+/// Weights of the default terms. The residuals are squared, so distances enter as m^2: a weight of 1e4
+/// makes a 1 cm contact gap cost as much as a unit force-closure residual.
+struct EnergyWeights {
+  double force_closure = 1.0;
+  double contact_distance = 1e4;
+  double hand_penetration = 1e5;
+  double joint_limits = 1e2;
+  double palm_orientation = 10.0;
+  double table = 1e5;
+};
+
+class GraspEnergy {
+ public:
+  GraspEnergy(const HandModel& hand, const ObjectField& object) : hand_(hand), object_(object) {}
+
+  /// Adds a term; its energy enters as weight * ||r||^2.
+  void add(std::shared_ptr<const EnergyTerm> term, double weight);
+  /// The default terms: force closure, contact distance, hand penetration (point cloud), joint limits.
+  static GraspEnergy with_default_terms(const HandModel& hand, const ObjectField& object,
+                                        const EnergyWeights& weights = {});
+
+  struct Evaluation {
+    double value = 0.0;               ///< sum of weighted term energies
+    std::vector<double> term_values;  ///< weighted energy of each term, in order of addition
+    Eigen::VectorXd residuals;        ///< stacked sqrt(weight) * r
+    Eigen::MatrixXd jacobian;         ///< d residuals / dq (only with_jacobian)
+    Eigen::VectorXd gradient;         ///< dE/dq = 2 J^T r (only with_jacobian)
+  };
+
+  /// Evaluates at independent q with the given contacts; `data` is the scratch HandData (one per thread).
+  void evaluate(const Eigen::VectorXd& q, const std::vector<LinkPoint>& contacts, HandData& data,
+                Evaluation& out, bool with_jacobian) const;
+  /// Value only.
+  double value(const Eigen::VectorXd& q, const std::vector<LinkPoint>& contacts, HandData& data) const;
+
+  int num_residuals(int num_contacts) const;
+  int num_terms() const { return static_cast<int>(terms_.size()); }
+  std::vector<std::string> term_names() const;
+  const HandModel& hand() const { return hand_; }
+  const ObjectField& object() const { return object_; }
+
+ private:
+  struct WeightedTerm {
+    std::shared_ptr<const EnergyTerm> term;
+    double weight;
+  };
+  const HandModel& hand_;
+  const ObjectField& object_;
+  std::vector<WeightedTerm> terms_;
+};
+
+/// Indices of grasps sorted by energy, lowest first (ties by index): the seed picks among the top 5.
+std::vector<int> rank_by_energy(const std::vector<double>& energies);
+
+}  // namespace dexsynth

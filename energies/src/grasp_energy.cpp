@@ -1,0 +1,126 @@
+#include "dexsynth/energies/grasp_energy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "dexsynth/core/error.h"
+
+namespace dexsynth {
+
+ContactCandidates ContactCandidates::from_hand(const HandModel& hand, int per_finger, std::uint64_t seed) {
+  require_input(per_finger > 0, "contact candidates: per_finger must be positive");
+  require_input(!hand.finger_tips().empty(),
+                "hand '" + hand.name() + "' has no fingertips to place contacts on");
+  ContactCandidates candidates;
+  Random random(seed);
+  for (const FingerTip& tip : hand.finger_tips()) {
+    const Link& link = hand.link(tip.finger_link);
+    const std::vector<LinkGeometry>& pieces = link.collisions.empty() ? link.visuals : link.collisions;
+    // Dense samples over all pieces (area-weighted), thinned to evenly spread candidates.
+    Points3 dense(0, 3);
+    double total_area = 0;
+    for (const LinkGeometry& piece : pieces) total_area += piece.shape.surface_area();
+    for (const LinkGeometry& piece : pieces) {
+      const int count =
+          std::max(1, static_cast<int>(std::lround(1024 * piece.shape.surface_area() / total_area)));
+      const SurfaceSamples samples = sample_surface(piece.shape, count, random);
+      const Eigen::Index offset = dense.rows();
+      dense.conservativeResize(offset + count, 3);
+      for (int i = 0; i < count; ++i)
+        dense.row(offset + i) = (piece.X_LG * Eigen::Vector3d(samples.points.row(i))).transpose();
+    }
+    std::vector<LinkPoint> finger;
+    for (int index : farthest_point_sampling(dense, per_finger, 0))
+      finger.push_back({tip.finger_link, dense.row(index).transpose()});
+    candidates.per_finger.push_back(std::move(finger));
+  }
+  return candidates;
+}
+
+std::vector<LinkPoint> ContactCandidates::select(const std::vector<int>& choice) const {
+  require_input(choice.size() == per_finger.size(), "contact choice: one index per finger expected");
+  std::vector<LinkPoint> contacts;
+  for (size_t f = 0; f < choice.size(); ++f) contacts.push_back(per_finger[f].at(choice[f]));
+  return contacts;
+}
+
+void GraspEnergy::add(std::shared_ptr<const EnergyTerm> term, double weight) {
+  require_input(term != nullptr, "energy: null term");
+  require_input(std::isfinite(weight) && weight >= 0,
+                "energy: weight of '" + term->name() + "' must be >= 0");
+  terms_.push_back({std::move(term), weight});
+}
+
+GraspEnergy GraspEnergy::with_default_terms(const HandModel& hand, const ObjectField& object,
+                                            const EnergyWeights& weights) {
+  GraspEnergy energy(hand, object);
+  energy.add(std::make_shared<ForceClosureTerm>(), weights.force_closure);
+  energy.add(std::make_shared<ContactDistanceTerm>(), weights.contact_distance);
+  energy.add(std::shared_ptr<const EnergyTerm>(HandPenetrationTerm::from_point_cloud(hand)),
+             weights.hand_penetration);
+  energy.add(std::make_shared<JointLimitTerm>(), weights.joint_limits);
+  return energy;
+}
+
+int GraspEnergy::num_residuals(int num_contacts) const {
+  int total = 0;
+  for (const WeightedTerm& entry : terms_) total += entry.term->num_residuals(hand_, num_contacts);
+  return total;
+}
+
+std::vector<std::string> GraspEnergy::term_names() const {
+  std::vector<std::string> names;
+  for (const WeightedTerm& entry : terms_) names.push_back(entry.term->name());
+  return names;
+}
+
+void GraspEnergy::evaluate(const Eigen::VectorXd& q, const std::vector<LinkPoint>& contacts, HandData& data,
+                           Evaluation& out, bool with_jacobian) const {
+  require_input(q.size() == hand_.num_independent(), "energy: q has the wrong size");
+  forward_kinematics(hand_, data, hand_.full_from_independent(q));
+  const int rows = num_residuals(static_cast<int>(contacts.size()));
+  const int columns = hand_.num_independent();
+  out.residuals.resize(rows);
+  if (with_jacobian) out.jacobian.resize(rows, columns);
+  out.term_values.assign(terms_.size(), 0.0);
+  const TermInput input{hand_, data, q, object_, contacts};
+  int row = 0;
+  for (size_t t = 0; t < terms_.size(); ++t) {
+    const int m = terms_[t].term->num_residuals(hand_, static_cast<int>(contacts.size()));
+    Eigen::Ref<Eigen::VectorXd> r = out.residuals.segment(row, m);
+    if (with_jacobian) {
+      Eigen::Ref<Eigen::MatrixXd> J = out.jacobian.middleRows(row, m);
+      terms_[t].term->evaluate(input, r, &J);
+      J *= std::sqrt(terms_[t].weight);
+    } else {
+      terms_[t].term->evaluate(input, r, nullptr);
+    }
+    r *= std::sqrt(terms_[t].weight);
+    out.term_values[t] = r.squaredNorm();
+    row += m;
+  }
+  out.value = out.residuals.squaredNorm();
+  if (with_jacobian) out.gradient = 2.0 * out.jacobian.transpose() * out.residuals;
+}
+
+double GraspEnergy::value(const Eigen::VectorXd& q, const std::vector<LinkPoint>& contacts,
+                          HandData& data) const {
+  Evaluation evaluation;
+  evaluate(q, contacts, data, evaluation, false);
+  return evaluation.value;
+}
+
+std::vector<int> rank_by_energy(const std::vector<double>& energies) {
+  std::vector<int> order(energies.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    // NaN energies sort last.
+    const double ea = std::isnan(energies[a]) ? INFINITY : energies[a];
+    const double eb = std::isnan(energies[b]) ? INFINITY : energies[b];
+    return ea < eb;
+  });
+  return order;
+}
+
+}  // namespace dexsynth

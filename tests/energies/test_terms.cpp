@@ -1,0 +1,231 @@
+// Energy terms: analytic Jacobians against central differences on every shared hand near objects,
+// force closure closed forms, the palm frame, ranking.
+
+#include <cmath>
+#include <map>
+
+#include <gtest/gtest.h>
+#include <Eigen/Geometry>
+
+#include "dexsynth/core/derivative_check.h"
+#include "dexsynth/core/error.h"
+#include "dexsynth/energies/grasp_energy.h"
+#include "test_support.h"
+
+namespace dexsynth {
+namespace {
+
+const HandModel& hand(const std::string& label) {
+  static std::map<std::string, HandModel> cache;
+  auto found = cache.find(label);
+  if (found != cache.end()) return found->second;
+  if (label == "demo")
+    return cache.emplace(label, HandModel::from_urdf(testing::demo_hand_urdf())).first->second;
+  for (const auto& [name, path] : testing::shared_hand_urdfs())
+    if (name == label) return cache.emplace(label, HandModel::from_urdf(path)).first->second;
+  throw std::runtime_error("unknown hand " + label);
+}
+
+/// A random configuration whose fingertips surround `centre`: random joints and orientation, then the
+/// base shifted so the tips' centroid lands within 2 cm of the centre.
+Eigen::VectorXd configuration_near(const HandModel& model, const Eigen::Vector3d& centre, Random& random) {
+  Eigen::VectorXd q(model.num_independent());
+  const Eigen::VectorXd lower = model.independent_lower(), upper = model.independent_upper();
+  for (int i = 0; i < q.size(); ++i) q[i] = random.uniform(lower[i], upper[i]);
+  for (int i = 0; i < 3; ++i) q[i] = 0.0;
+  HandData data(model);
+  forward_kinematics(model, data, model.full_from_independent(q));
+  Eigen::Vector3d tips = Eigen::Vector3d::Zero();
+  for (const FingerTip& tip : model.finger_tips()) tips += data.X_WL[tip.tip_link].translation();
+  tips /= model.finger_tips().size();
+  const Eigen::Vector3d shift = centre - tips + 0.02 * random.unit_vector() * random.uniform();
+  q.head<3>() = shift;
+  return q;
+}
+
+std::vector<std::shared_ptr<const EnergyTerm>> all_terms(const HandModel& model) {
+  std::vector<LinkPoint> probes;
+  for (int k = 0; k < model.point_cloud().size(); k += 4)
+    probes.push_back({model.point_cloud().link[k], model.point_cloud().p_L.row(k).transpose()});
+  const PalmFrame palm = estimate_palm_frame(model);
+  return {std::make_shared<ForceClosureTerm>(),
+          std::make_shared<ContactDistanceTerm>(),
+          std::shared_ptr<const EnergyTerm>(HandPenetrationTerm::from_point_cloud(model, 0.002)),
+          std::make_shared<JointLimitTerm>(),
+          std::make_shared<PalmOrientationTerm>(palm, Eigen::Vector3d(0, 0, -1), 0.3),
+          std::make_shared<TablePlaneTerm>(probes, Eigen::Vector3d(0, 0.3, 1), -0.03)};
+}
+
+/// Worst relative error of each term's Jacobian over `samples` configurations near the object. Hinge terms
+/// are checked only where no residual sits within a step of its kink, where differences are meaningless.
+std::map<std::string, double> worst_term_errors(const HandModel& model, const ObjectField& object,
+                                                int samples, std::uint64_t seed,
+                                                std::map<std::string, std::string>* where) {
+  Random random(seed);
+  const ContactCandidates candidates = ContactCandidates::from_hand(model, 8, seed);
+  std::map<std::string, double> worst;
+  HandData data(model);
+  for (const auto& term : all_terms(model)) {
+    for (int s = 0; s < samples; ++s) {
+      Eigen::VectorXd q = configuration_near(model, object.centre_of_mass(), random);
+      if (term->name() == "joint_limits") q += 0.2 * Eigen::VectorXd::Random(q.size());  // some outside
+      std::vector<int> choice;
+      for (const auto& finger : candidates.per_finger)
+        choice.push_back(static_cast<int>(random.index(finger.size())));
+      const std::vector<LinkPoint> contacts = candidates.select(choice);
+      const int m = term->num_residuals(model, static_cast<int>(contacts.size()));
+      const auto residuals = [&](const Eigen::VectorXd& x) {
+        HandData probe(model);
+        forward_kinematics(model, probe, model.full_from_independent(x));
+        Eigen::VectorXd r(m);
+        term->evaluate(TermInput{model, probe, x, object, contacts}, r, nullptr);
+        return r;
+      };
+      forward_kinematics(model, data, model.full_from_independent(q));
+      Eigen::VectorXd r(m);
+      Eigen::MatrixXd J(m, model.num_independent());
+      Eigen::Ref<Eigen::MatrixXd> J_ref = J;
+      term->evaluate(TermInput{model, data, q, object, contacts}, r, &J_ref);
+      EXPECT_EQ(r, residuals(q)) << term->name() << ": residuals differ with and without the Jacobian";
+      // Skip configurations where a hinge is within the difference step of switching.
+      const DerivativeCheckResult check = check_derivatives(residuals, q, J, 1e-7);
+      const Eigen::MatrixXd difference = (check.numeric - J).cwiseAbs();
+      bool near_kink = false;
+      for (int i = 0; i < m; ++i)
+        if (r[i] == 0.0 && check.numeric.row(i).cwiseAbs().maxCoeff() > 0) near_kink = true;
+      if (near_kink && check.worst_relative_error > 1e-4) continue;
+      if (check.worst_relative_error > worst[term->name()]) {
+        worst[term->name()] = check.worst_relative_error;
+        if (where) (*where)[term->name()] = check.describe();
+      }
+      (void)difference;
+    }
+  }
+  return worst;
+}
+
+TEST(EnergyTerms, JacobiansMatchCentralDifferencesOnEverySharedHand) {
+  const SphereField sphere(Eigen::Vector3d(0.01, -0.02, 0.03), 0.04);
+  const RoundedBoxField box(Eigen::Vector3d(-0.01, 0.02, 0.0), Eigen::Vector3d(0.03, 0.05, 0.04), 0.008);
+  const std::vector<std::string> labels = {"demo",         "allegro_left", "barrett",
+                                           "shadow_right", "leap_right",   "inspire_right"};
+  for (const std::string& label : labels) {
+    for (const ObjectField* object :
+         {static_cast<const ObjectField*>(&sphere), static_cast<const ObjectField*>(&box)}) {
+      std::map<std::string, std::string> where;
+      for (const auto& [term, error] : worst_term_errors(hand(label), *object, 50, 17, &where)) {
+        EXPECT_LT(error, 1e-5) << label << " " << term << ": " << where[term];
+        std::cout << label << " " << term << " worst relative error " << error << "\n";
+      }
+    }
+  }
+}
+
+TEST(ObjectFields, GradientsAndHessiansMatchDifferences) {
+  const SphereField sphere(Eigen::Vector3d(0.01, -0.02, 0.03), 0.04);
+  const RoundedBoxField box(Eigen::Vector3d(-0.01, 0.02, 0.0), Eigen::Vector3d(0.03, 0.05, 0.04), 0.008);
+  Random random(2);
+  for (const ObjectField* field :
+       {static_cast<const ObjectField*>(&sphere), static_cast<const ObjectField*>(&box)}) {
+    for (int s = 0; s < 200; ++s) {
+      const Eigen::Vector3d p = field->centre_of_mass() + 0.08 * random.unit_vector() * random.uniform();
+      Eigen::Vector3d gradient;
+      Eigen::Matrix3d hessian;
+      field->signed_distance(p, &gradient, &hessian);
+      const auto value = [&](const Eigen::VectorXd& x) {
+        return Eigen::VectorXd::Constant(1, field->signed_distance(x, nullptr, nullptr));
+      };
+      const auto grad = [&](const Eigen::VectorXd& x) {
+        Eigen::Vector3d g;
+        field->signed_distance(x, &g, nullptr);
+        return Eigen::VectorXd(g);
+      };
+      EXPECT_LT(check_derivatives(value, p, gradient.transpose(), 1e-7).worst_relative_error, 1e-6);
+      EXPECT_LT(check_derivatives(grad, p, hessian, 1e-7, 1.0).worst_relative_error, 1e-4) << p.transpose();
+    }
+  }
+  // The box's closed form: a point 1 cm outside a face, and the centre 3 cm from the nearest face.
+  EXPECT_NEAR(box.signed_distance(Eigen::Vector3d(0.03, 0.02, 0.0), nullptr, nullptr), 0.01, 1e-15);
+  EXPECT_NEAR(box.signed_distance(box.centre_of_mass(), nullptr, nullptr), -0.03, 1e-15);
+}
+
+/// Contacts placed directly in world: on the demo hand at q = 0 the palm frame is the world frame.
+std::vector<LinkPoint> world_contacts(const HandModel& model, const std::vector<Eigen::Vector3d>& points) {
+  std::vector<LinkPoint> contacts;
+  for (const Eigen::Vector3d& p : points) contacts.push_back({model.base_link(), p});
+  return contacts;
+}
+
+double force_closure(const HandModel& model, const ObjectField& object,
+                     const std::vector<LinkPoint>& contacts) {
+  HandData data(model);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(model.num_independent());
+  forward_kinematics(model, data, model.full_from_independent(q));
+  Eigen::VectorXd r(6);
+  ForceClosureTerm().evaluate(TermInput{model, data, q, object, contacts}, r, nullptr);
+  return r.squaredNorm();
+}
+
+TEST(ForceClosure, ZeroForARegularTetrahedronPositiveForOneSidedAndOriginInvariant) {
+  const HandModel& model = hand("demo");
+  for (const Eigen::Vector3d& centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.3, -0.2, 0.5)}) {
+    const SphereField sphere(centre, 0.05);
+    std::vector<Eigen::Vector3d> tetrahedron;
+    for (const Eigen::Vector3d& v : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1, -1, -1),
+                                     Eigen::Vector3d(-1, 1, -1), Eigen::Vector3d(-1, -1, 1)})
+      tetrahedron.push_back(centre + 0.05 * v.normalized());
+    EXPECT_LT(force_closure(model, sphere, world_contacts(model, tetrahedron)), 1e-24);
+    const std::vector<Eigen::Vector3d> one_side = {centre + Eigen::Vector3d(0.05, 0, 0),
+                                                   centre + 0.05 * Eigen::Vector3d(1, 1, 0).normalized()};
+    // Two inward normals on one side: |sum c|^2 = |(-1,0,0) + (-1,-1,0)/sqrt2|^2 = 2 + sqrt2.
+    EXPECT_NEAR(force_closure(model, sphere, world_contacts(model, one_side)), 2 + std::sqrt(2.0), 1e-12);
+  }
+}
+
+TEST(PalmFrame, DemoHandApproachesAlongPlusX) {
+  const PalmFrame palm = estimate_palm_frame(hand("demo"));
+  EXPECT_EQ(hand("demo").link(palm.link).name, "palm");
+  EXPECT_GT(palm.approach_P.x(), 0.99) << palm.approach_P.transpose();
+  EXPECT_GT(palm.fingers_P.z(), 0.7) << palm.fingers_P.transpose();
+  // Every shared hand: the palm is the link the fingers branch from, and the approach is a unit vector.
+  for (const auto& [label, path] : testing::shared_hand_urdfs()) {
+    const PalmFrame shared = estimate_palm_frame(hand(label));
+    std::cout << label << ": palm link " << hand(label).link(shared.link).name << ", approach "
+              << shared.approach_P.transpose() << ", fingers " << shared.fingers_P.transpose() << "\n";
+    EXPECT_NEAR(shared.approach_P.norm(), 1.0, 1e-12);
+  }
+  // Barrett's fingers close over the top of its round base, along the base's +z.
+  EXPECT_GT(estimate_palm_frame(hand("barrett")).approach_P.z(), 0.9);
+}
+
+TEST(Ranking, SortsByEnergyWithNanLast) {
+  EXPECT_EQ(rank_by_energy({3.0, NAN, 1.0, 2.0, 1.0}), (std::vector<int>{2, 4, 3, 0, 1}));
+}
+
+TEST(GraspEnergy, WeightedSumMatchesTermsAndGradientMatchesDifferences) {
+  const HandModel& model = hand("allegro_left");
+  const SphereField sphere(Eigen::Vector3d::Zero(), 0.04);
+  const GraspEnergy energy = GraspEnergy::with_default_terms(model, sphere);
+  const ContactCandidates candidates = ContactCandidates::from_hand(model, 8, 1);
+  const std::vector<LinkPoint> contacts = candidates.select({0, 1, 2, 3});
+  Random random(5);
+  HandData data(model);
+  for (int s = 0; s < 10; ++s) {
+    const Eigen::VectorXd q = configuration_near(model, Eigen::Vector3d::Zero(), random);
+    GraspEnergy::Evaluation evaluation;
+    energy.evaluate(q, contacts, data, evaluation, true);
+    double sum = 0;
+    for (double v : evaluation.term_values) sum += v;
+    EXPECT_NEAR(sum, evaluation.value, 1e-12 * std::max(1.0, evaluation.value));
+    const auto value = [&](const Eigen::VectorXd& x) {
+      HandData probe(model);
+      return Eigen::VectorXd::Constant(1, energy.value(x, contacts, probe));
+    };
+    const DerivativeCheckResult check = check_derivatives(value, q, evaluation.gradient.transpose(), 1e-7);
+    EXPECT_LT(check.worst_relative_error, 1e-4) << check.describe();
+  }
+  EXPECT_THROW(ContactCandidates::from_hand(model, 0), InputError);
+}
+
+}  // namespace
+}  // namespace dexsynth
