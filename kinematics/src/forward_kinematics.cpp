@@ -28,13 +28,6 @@ inline int coordinate_axis(const Eigen::Vector3d& axis, double& sign) {
   return -1;
 }
 
-/// Whether a rotation is exactly the identity.
-template <typename Matrix>
-inline bool is_identity(const Matrix& R) {
-  return R(0, 0) == 1.0 && R(1, 1) == 1.0 && R(2, 2) == 1.0 && R(0, 1) == 0.0 && R(0, 2) == 0.0 &&
-         R(1, 0) == 0.0 && R(1, 2) == 0.0 && R(2, 0) == 0.0 && R(2, 1) == 0.0;
-}
-
 }  // namespace
 
 void forward_kinematics(const HandModel& model, HandData& data,
@@ -57,12 +50,7 @@ void forward_kinematics(const HandModel& model, HandData& data,
     if (link.parent >= 0) {
       const Eigen::Isometry3d& X_WP = data.X_WL[link.parent];
       const Eigen::Matrix3d R_WP = X_WP.linear();
-      // Most joint origins of real hands carry no rotation (rpy="0 0 0"): skip the product for them.
-      if (is_identity(joint.X_PJ.linear())) {
-        R_WJ = R_WP;
-      } else {
-        R_WJ.noalias() = R_WP * joint.X_PJ.linear();
-      }
+      R_WJ.noalias() = R_WP * joint.X_PJ.linear();
       p_WJ.noalias() = R_WP * joint.X_PJ.translation();
       p_WJ += X_WP.translation();
     } else {
