@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(dexsynth VERSION 0.1.0 LANGUAGES CXX)
+project(dexsynth VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes its C library
 include(GNUInstallDirs)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -52,6 +52,7 @@ add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(kinematics)
 add_subdirectory(energies)
+add_subdirectory(solver)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

@@ -19,6 +19,7 @@ endfunction()
 add_subdirectory(geometry)
 add_subdirectory(kinematics)
 add_subdirectory(energies)
+add_subdirectory(solver)
 add_subdirectory(sim)
 
 # A user's project finds the installed package and links the modules (tests/consumer).

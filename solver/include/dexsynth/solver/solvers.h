@@ -1,0 +1,58 @@
+#pragma once
+// Thin adapters from GraspProblem to Ipopt and NLopt: no logic of their own beyond translating the
+// problem, the options and the result.
+
+#include <map>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "dexsynth/solver/problem.h"
+
+namespace dexsynth {
+
+enum class HessianApproximation {
+  kGaussNewton,    ///< 2 J^T J + damping I from the terms' residual Jacobians (default: see docs/SOLVER.md)
+  kLimitedMemory,  ///< Ipopt's L-BFGS (hessian_approximation = limited-memory)
+};
+
+struct IpoptOptions {
+  int max_iterations = 100;
+  double tolerance = 1e-6;             ///< Ipopt `tol`
+  double acceptable_tolerance = 1e-4;  ///< Ipopt `acceptable_tol`
+  double max_seconds = 10.0;           ///< Ipopt `max_cpu_time`
+  HessianApproximation hessian = HessianApproximation::kGaussNewton;
+  double gauss_newton_damping = 1e-6;  ///< relative to the largest diagonal entry of 2 J^T J
+  int print_level = 0;
+  bool derivative_test = false;  ///< run Ipopt's first-order derivative checker and report its verdict
+  /// Passed straight to Ipopt (they override the fields above).
+  std::map<std::string, std::string> string_options;
+  std::map<std::string, double> numeric_options;
+  std::map<std::string, int> integer_options;
+};
+
+struct IpoptReport {
+  SolveSummary summary;
+  /// With derivative_test: the number of entries Ipopt's checker flagged (-1 when not run).
+  int derivative_test_errors = -1;
+};
+
+/// Refines q0 (independent coordinates; clamped into the bounds) with Ipopt.
+IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd& q0,
+                             const IpoptOptions& options = {});
+
+struct NloptOptions {
+  std::string algorithm =
+      "LD_LBFGS";  ///< any NLopt name: LD_LBFGS, LD_SLSQP, LD_MMA, LN_BOBYQA, LN_COBYLA...
+  int max_evaluations = 1000;
+  double relative_x_tolerance = 1e-6;
+  double relative_f_tolerance = 1e-10;
+  double max_seconds = 10.0;
+};
+
+/// Refines q0 with NLopt. Constraints are passed as inequalities/equalities when the algorithm supports
+/// them (LD_SLSQP, LD_MMA, LN_COBYLA...); otherwise InputError.
+SolveSummary solve_with_nlopt(const GraspProblem& problem, const Eigen::VectorXd& q0,
+                              const NloptOptions& options = {});
+
+}  // namespace dexsynth

@@ -1,0 +1,119 @@
+// Ipopt and NLopt over the same GraspProblem: derivatives verified by Ipopt's own checker, energy
+// decrease on real hands, bad input.
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "dexsynth/core/error.h"
+#include "dexsynth/solver/solvers.h"
+#include "test_support.h"
+
+namespace dexsynth {
+namespace {
+
+/// The hand's fingertips' centroid placed near `centre`, joints at the canonical pose.
+Eigen::VectorXd start_near(const HandModel& hand, const Eigen::Vector3d& centre, double offset) {
+  Eigen::VectorXd q = hand.independent_from_full(hand.canonical_full_configuration());
+  HandData data(hand);
+  forward_kinematics(hand, data, hand.full_from_independent(q));
+  Eigen::Vector3d tips = Eigen::Vector3d::Zero();
+  for (const FingerTip& tip : hand.finger_tips()) tips += data.X_WL[tip.tip_link].translation();
+  tips /= hand.finger_tips().size();
+  q.head<3>() = centre - tips + Eigen::Vector3d(offset, 0, 0);
+  return q;
+}
+
+struct Fixture {
+  HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);  // Allegro left
+  SphereField sphere{Eigen::Vector3d::Zero(), 0.035};
+  GraspEnergy energy = GraspEnergy::with_default_terms(hand, sphere);
+  ContactCandidates candidates = ContactCandidates::from_hand(hand, 16, 0);
+};
+
+TEST(Ipopt, DerivativeCheckerFindsNoErrors) {
+  Fixture f;
+  GraspProblem problem(f.energy, f.candidates.select({0, 3, 5, 7}));
+  problem.add_constraint({std::make_shared<ContactDistanceTerm>(), 0.0, 0.0});
+  IpoptOptions options;
+  options.derivative_test = true;
+  options.max_iterations = 3;
+  const IpoptReport report =
+      solve_with_ipopt(problem, start_near(f.hand, Eigen::Vector3d::Zero(), 0.02), options);
+  EXPECT_EQ(report.derivative_test_errors, 0);
+}
+
+/// Contact distance with a deliberately wrong Jacobian: the checker must notice.
+class WrongJacobianTerm final : public EnergyTerm {
+ public:
+  std::string name() const override { return "wrong"; }
+  int num_residuals(const HandModel&, int num_contacts) const override { return num_contacts; }
+  void evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
+                Eigen::Ref<Eigen::MatrixXd>* J) const override {
+    ContactDistanceTerm().evaluate(input, r, J);
+    if (J) *J *= 1.5;
+  }
+};
+
+TEST(Ipopt, DerivativeCheckerCatchesAWrongGradient) {
+  Fixture f;
+  GraspEnergy energy(f.hand, f.sphere);
+  energy.add(std::make_shared<WrongJacobianTerm>(), 1e4);
+  GraspProblem problem(energy, f.candidates.select({0, 3, 5, 7}));
+  IpoptOptions options;
+  options.derivative_test = true;
+  options.max_iterations = 1;
+  const IpoptReport report =
+      solve_with_ipopt(problem, start_near(f.hand, Eigen::Vector3d::Zero(), 0.02), options);
+  EXPECT_GT(report.derivative_test_errors, 0);
+}
+
+TEST(Ipopt, GaussNewtonRefinementLowersTheEnergy) {
+  Fixture f;
+  GraspProblem problem(f.energy, f.candidates.select({0, 0, 0, 0}));
+  const IpoptReport report = solve_with_ipopt(problem, start_near(f.hand, Eigen::Vector3d::Zero(), 0.05));
+  const SolveSummary& summary = report.summary;
+  std::cout << "ipopt: " << summary.status << " after " << summary.iterations << " iterations, "
+            << summary.seconds << " s, energy " << summary.initial_energy << " -> " << summary.final_energy
+            << "\n";
+  EXPECT_LT(summary.final_energy, 0.2 * summary.initial_energy);
+  EXPECT_EQ(summary.final_terms.size(), 4u);
+  for (int i = 0; i < summary.q.size(); ++i) {
+    EXPECT_GE(summary.q[i], problem.lower()[i]);
+    EXPECT_LE(summary.q[i], problem.upper()[i]);
+  }
+}
+
+TEST(Nlopt, LbfgsAndSlsqpLowerTheEnergy) {
+  Fixture f;
+  GraspProblem problem(f.energy, f.candidates.select({0, 0, 0, 0}));
+  for (const std::string algorithm : {"LD_LBFGS", "LD_SLSQP"}) {
+    NloptOptions options;
+    options.algorithm = algorithm;
+    const SolveSummary summary =
+        solve_with_nlopt(problem, start_near(f.hand, Eigen::Vector3d::Zero(), 0.05), options);
+    std::cout << summary.solver << ": " << summary.status << ", " << summary.evaluations << " evaluations, "
+              << summary.seconds << " s, energy " << summary.initial_energy << " -> " << summary.final_energy
+              << "\n";
+    EXPECT_LT(summary.final_energy, 0.2 * summary.initial_energy) << algorithm;
+  }
+}
+
+TEST(Solvers, BadInputIsRefusedClearly) {
+  Fixture f;
+  GraspProblem problem(f.energy, f.candidates.select({0, 0, 0, 0}));
+  Eigen::VectorXd q = start_near(f.hand, Eigen::Vector3d::Zero(), 0.05);
+  q[7] = NAN;
+  EXPECT_THROW(solve_with_ipopt(problem, q), InputError);
+  EXPECT_THROW(solve_with_nlopt(problem, q), InputError);
+  NloptOptions unknown;
+  unknown.algorithm = "LD_NOT_AN_ALGORITHM";
+  EXPECT_THROW(solve_with_nlopt(problem, start_near(f.hand, Eigen::Vector3d::Zero(), 0.05), unknown),
+               InputError);
+  Eigen::VectorXd lower = problem.lower(), upper = problem.upper();
+  lower[8] = upper[8] + 1;
+  EXPECT_THROW(problem.set_bounds(lower, upper), InputError);
+}
+
+}  // namespace
+}  // namespace dexsynth
