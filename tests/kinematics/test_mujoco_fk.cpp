@@ -1,9 +1,10 @@
 // dexsynth's forward kinematics and Jacobians against an independent implementation: MuJoCo 2.2.2 loading
 // the same URDF (tests/support/mujoco_urdf.h). Every URDF link's world pose and the Jacobian columns of
 // every URDF joint must agree to 1e-9 at seeded random configurations, on every shared hand and the demo
-// hand. MuJoCo has neither dexsynth's virtual root joints nor <mimic>: its world is dexsynth's base frame
-// B, so dexsynth's X_WL is compared with X_WB * X_BL(MuJoCo), and followers get the values dexsynth's
-// full_from_independent gives them.
+// hand. MuJoCo ignores <mimic>: followers get the values dexsynth's full_from_independent gives them.
+// MuJoCo's model of the plain URDF has no virtual root joints: its world is dexsynth's base frame B, so
+// dexsynth's X_WL is compared with X_WB * X_BL(MuJoCo). A second pass loads the URDF with the six virtual
+// joints inserted into MuJoCo's copy too, which checks the base pose and the virtual Jacobian columns.
 
 #include <algorithm>
 #include <cmath>
@@ -65,14 +66,17 @@ struct HandComparison {
   int bodies = 0, joints = 0, configurations = 0;
 };
 
-HandComparison compare_with_mujoco(const std::filesystem::path& urdf) {
+/// With virtual_joints, MuJoCo's model gets dexsynth's virtual joints too (see mujoco_urdf.h).
+HandComparison compare_with_mujoco(const std::filesystem::path& urdf, bool virtual_joints) {
   const HandModel model = HandModel::from_urdf(urdf);
-  const testing::MjModelPtr mj_model = testing::load_mujoco_urdf(urdf);
+  const testing::MjModelPtr mj_model =
+      virtual_joints ? testing::load_mujoco_urdf_with_virtual_joints(model) : testing::load_mujoco_urdf(urdf);
   const testing::MjDataPtr mj_data = testing::make_mujoco_data(mj_model.get());
   const testing::MujocoCorrespondence map = testing::correspond(model, mj_model.get());
   HandData data(model);
   HandComparison result;
-  result.bodies = mj_model->nbody - (map.base_body == 0 ? 0 : 1);
+  result.bodies = static_cast<int>(
+      std::count_if(map.body_of_link.begin(), map.body_of_link.end(), [](int body) { return body >= 0; }));
   result.joints = mj_model->njnt;
 
   Random random(20240611);
@@ -96,30 +100,33 @@ HandComparison compare_with_mujoco(const std::filesystem::path& urdf) {
     mj_comPos(mj_model.get(), mj_data.get());  // cdof and subtree_com, which mj_jac reads
     ++result.configurations;
 
-    // MuJoCo's world is the base frame B (the URDF root is welded to it at the identity, checked here too).
-    const Eigen::Isometry3d X_WB = data.X_WL[model.base_link()];
-    const Eigen::Isometry3d X_BW_mujoco = testing::body_pose(mj_data.get(), map.base_body).inverse();
+    // X_WM maps MuJoCo's world M to dexsynth's: the identity with virtual joints, else X_WB X_BM, since
+    // MuJoCo's world is then the base frame B (the URDF root welded to it, at the identity: checked too).
+    const Eigen::Isometry3d X_WM =
+        map.has_virtual_joints
+            ? Eigen::Isometry3d::Identity()
+            : data.X_WL[model.base_link()] * testing::body_pose(mj_data.get(), map.base_body).inverse();
     for (int link = 0; link < model.num_links(); ++link) {
       const int body = map.body_of_link[link];
       if (body < 0) continue;
       const std::string place = "link '" + model.link(link).name + "' at configuration " + std::to_string(c);
-      const Eigen::Isometry3d X_BL_mujoco = X_BW_mujoco * testing::body_pose(mj_data.get(), body);
-      const Eigen::Isometry3d X_WL_mujoco = X_WB * X_BL_mujoco;
+      const Eigen::Isometry3d X_ML_mujoco = testing::body_pose(mj_data.get(), body);
+      const Eigen::Isometry3d X_WL_mujoco = X_WM * X_ML_mujoco;
       result.position.update((data.X_WL[link].translation() - X_WL_mujoco.translation()).norm(), place);
       result.rotation.update(rotation_angle(data.X_WL[link].linear(), X_WL_mujoco.linear()), place);
 
-      // Jacobians of a point P fixed on the link; MuJoCo's columns are in B, dexsynth's in W.
+      // Jacobians of a point P fixed on the link; MuJoCo's columns are in M, dexsynth's in W.
       point_jacobian(model, data, link, p_LP[link], J_WP, Coordinates::kFull);
       rotational_jacobian(model, data, link, Jw_WL, Coordinates::kFull);
-      const Eigen::Vector3d p_WP_mujoco = testing::body_pose(mj_data.get(), body) * p_LP[link];
-      mj_jac(mj_model.get(), mj_data.get(), jacp.data(), jacr.data(), p_WP_mujoco.data(), body);
+      const Eigen::Vector3d p_MP_mujoco = X_ML_mujoco * p_LP[link];
+      mj_jac(mj_model.get(), mj_data.get(), jacp.data(), jacr.data(), p_MP_mujoco.data(), body);
       for (int k = 0; k < model.num_full(); ++k) {
         const int dof = map.dof_of_full[k];
         if (dof < 0) continue;
         const std::string column =
             place + ", column of joint '" + model.link(model.full_joint_link(k)).joint.name + "'";
-        const Eigen::Vector3d mujoco_translational = X_WB.linear() * jacp.col(dof);
-        const Eigen::Vector3d mujoco_rotational = X_WB.linear() * jacr.col(dof);
+        const Eigen::Vector3d mujoco_translational = X_WM.linear() * jacp.col(dof);
+        const Eigen::Vector3d mujoco_rotational = X_WM.linear() * jacr.col(dof);
         result.translational_jacobian.update((J_WP.col(k) - mujoco_translational).norm(), column);
         result.rotational_jacobian.update((Jw_WL.col(k) - mujoco_rotational).norm(), column);
       }
@@ -134,18 +141,20 @@ std::string scientific(double value) {
   return text.str();
 }
 
-TEST(MujocoFk, PosesAndJacobiansMatchMujocoOnEveryHand) {
+/// Compares every hand and prints (and records) the worst differences per hand.
+void check_every_hand(bool virtual_joints) {
   std::vector<std::pair<std::string, std::filesystem::path>> hands = testing::shared_hand_urdfs();
   hands.emplace_back("demo", testing::demo_hand_urdf());
   std::cout << std::left << std::setw(14) << "hand" << std::setw(8) << "bodies" << std::setw(8) << "joints"
             << std::setw(12) << "position" << std::setw(12) << "rotation" << std::setw(12) << "J_trans"
             << std::setw(12) << "J_rot"
-            << "  (worst over " << kConfigurations + 2 << " configurations)\n";
+            << "  (worst over " << kConfigurations + 2 << " configurations; "
+            << (virtual_joints ? "virtual joints in MuJoCo too" : "MuJoCo without virtual joints") << ")\n";
   for (const auto& [label, urdf] : hands) {
     SCOPED_TRACE(label + " (" + urdf.string() + ")");
     HandComparison result;
     try {
-      result = compare_with_mujoco(urdf);
+      result = compare_with_mujoco(urdf, virtual_joints);
     } catch (const std::exception& error) {
       ADD_FAILURE() << error.what();
       continue;
@@ -155,19 +164,25 @@ TEST(MujocoFk, PosesAndJacobiansMatchMujocoOnEveryHand) {
               << scientific(result.rotation.value) << std::setw(12)
               << scientific(result.translational_jacobian.value) << std::setw(12)
               << scientific(result.rotational_jacobian.value) << "\n";
-    RecordProperty(label + "_max_position_error_m", scientific(result.position.value));
-    RecordProperty(label + "_max_rotation_error_rad", scientific(result.rotation.value));
-    RecordProperty(label + "_max_translational_jacobian_error",
-                   scientific(result.translational_jacobian.value));
-    RecordProperty(label + "_max_rotational_jacobian_error", scientific(result.rotational_jacobian.value));
+    const std::string key = label + (virtual_joints ? "_virtual" : "");
+    ::testing::Test::RecordProperty(key + "_max_position_error_m", scientific(result.position.value));
+    ::testing::Test::RecordProperty(key + "_max_rotation_error_rad", scientific(result.rotation.value));
+    ::testing::Test::RecordProperty(key + "_max_translational_jacobian_error",
+                                    scientific(result.translational_jacobian.value));
+    ::testing::Test::RecordProperty(key + "_max_rotational_jacobian_error",
+                                    scientific(result.rotational_jacobian.value));
     EXPECT_GT(result.bodies, 1);
-    EXPECT_GT(result.joints, 0);
+    EXPECT_GT(result.joints, virtual_joints ? HandModel::kNumVirtual : 0);
     EXPECT_LE(result.position.value, kPositionTolerance) << result.position.where;
     EXPECT_LE(result.rotation.value, kRotationTolerance) << result.rotation.where;
     EXPECT_LE(result.translational_jacobian.value, kJacobianTolerance) << result.translational_jacobian.where;
     EXPECT_LE(result.rotational_jacobian.value, kJacobianTolerance) << result.rotational_jacobian.where;
   }
 }
+
+TEST(MujocoFk, PosesAndJacobiansMatchMujocoOnEveryHand) { check_every_hand(/*virtual_joints=*/false); }
+
+TEST(MujocoFk, WithVirtualJointsInMujocoTooEveryColumnMatches) { check_every_hand(/*virtual_joints=*/true); }
 
 TEST(MujocoFk, LoaderKeepsEveryLinkAndJoint) {
   // fusestatic="false": links behind fixed joints (Allegro's fingertips, Shadow's sensor frames) stay bodies.
@@ -182,6 +197,19 @@ TEST(MujocoFk, LoaderKeepsEveryLinkAndJoint) {
   EXPECT_GT(map.base_body, 0);
   EXPECT_EQ(mj_model->njnt, model.num_full() - HandModel::kNumVirtual);
   EXPECT_EQ(std::count(map.body_of_link.begin(), map.body_of_link.end(), -1), model.num_links() - urdf_links);
+  EXPECT_FALSE(map.has_virtual_joints);
+}
+
+TEST(MujocoFk, VirtualJointsLoadAboveARootNamedWorld) {
+  // Shadow's URDF root is called "world", which MuJoCo would take for its own immovable world body.
+  const HandModel model = HandModel::from_urdf(testing::shared_hand_urdfs()[3].second);
+  ASSERT_EQ(model.link(model.base_link()).name, "world");
+  const testing::MjModelPtr mj_model = testing::load_mujoco_urdf_with_virtual_joints(model);
+  const testing::MujocoCorrespondence map = testing::correspond(model, mj_model.get());
+  EXPECT_TRUE(map.has_virtual_joints);
+  EXPECT_EQ(mj_model->njnt, model.num_full());
+  EXPECT_GT(map.base_body, 0);
+  for (int k = 0; k < model.num_full(); ++k) EXPECT_GE(map.dof_of_full[k], 0) << k;
 }
 
 TEST(MujocoFk, LoaderRefusesAMissingFile) {
