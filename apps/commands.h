@@ -7,5 +7,6 @@ namespace dexsynth::cli {
 
 /// `dexsynth hand info|fk`.
 void add_hand_commands(CLI::App& app);
+void add_object_commands(CLI::App& app);  ///< `dexsynth object info|sdf|grid-error`
 
 }  // namespace dexsynth::cli

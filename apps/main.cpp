@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("dexsynth ") + DEXSYNTH_VERSION);
   app.require_subcommand(1);
   dexsynth::cli::add_hand_commands(app);
+  dexsynth::cli::add_object_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

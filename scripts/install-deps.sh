@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev liburdfdom-dev libtinyxml2-dev libconsole-bridge-dev libassimp-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev
   libmujoco-dev libqhull-dev
-  libcgal-dev libfcl-dev libccd-dev
+  libcgal-dev libgmp-dev libmpfr-dev libfcl-dev libccd-dev
   coinor-libipopt-dev libnlopt-cxx-dev libhdf5-dev
   pybind11-dev python3-dev python3-numpy python3-h5py
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -2,8 +2,14 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
+#include <cctype>
+
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <unordered_map>
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -67,9 +73,9 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
     for (unsigned v = 0; v < source.mNumVertices; ++v) {
       const aiVector3D p = transform * source.mVertices[v];
       piece.vertices.row(v) = Eigen::Vector3d(p.x * scale.x(), p.y * scale.y(), p.z * scale.z());
-      require_input(piece.vertices.row(v).allFinite(),
-                    "mesh '" + file + "': vertex " + std::to_string(v) + " of piece '" + source.mName.C_Str() +
-                        "' is not finite (NaN or infinity)");
+      require_input(piece.vertices.row(v).allFinite(), "mesh '" + file + "': vertex " + std::to_string(v) +
+                                                           " of piece '" + source.mName.C_Str() +
+                                                           "' is not finite (NaN or infinity)");
     }
     int num_triangles = 0;
     for (unsigned f = 0; f < source.mNumFaces; ++f) num_triangles += source.mFaces[f].mNumIndices == 3;
@@ -93,6 +99,76 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
     collect_pieces(scene, *node.mChildren[c], transform, scale, file, pieces);
 }
 
+/// A small OBJ reader for files assimp refuses, such as the YCB meshes whose faces name texture coordinates
+/// (f v/vt/vn) after the vt lines were stripped: reads `v` and `f` (vertex indices only, polygons as fans),
+/// and starts a piece at every `o` or `g`.
+std::vector<TriangleMesh> read_obj_vertices_and_faces(const std::filesystem::path& path,
+                                                      const Eigen::Vector3d& scale) {
+  const std::string file = path.string();
+  std::ifstream in(path);
+  require_input(in.good(), "mesh '" + file + "': cannot open the file");
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<std::vector<std::array<int, 3>>> piece_faces(1);
+  std::vector<std::string> piece_names(1, "default");
+  int line_number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_number;
+    std::istringstream fields(line);
+    std::string tag;
+    if (!(fields >> tag)) continue;
+    const std::string where = "mesh '" + file + "': line " + std::to_string(line_number);
+    if (tag == "v") {
+      Eigen::Vector3d p;
+      require_input(static_cast<bool>(fields >> p.x() >> p.y() >> p.z()),
+                    where + ": 'v' needs three numbers");
+      p = p.cwiseProduct(scale);
+      require_input(p.allFinite(), where + ": vertex " + std::to_string(vertices.size()) +
+                                       " is not finite (NaN or infinity)");
+      vertices.push_back(p);
+    } else if (tag == "o" || tag == "g") {
+      if (!piece_faces.back().empty()) piece_faces.emplace_back(), piece_names.emplace_back();
+      std::getline(fields, piece_names.back());
+    } else if (tag == "f") {
+      std::vector<int> polygon;
+      for (std::string corner; fields >> corner;) {
+        long index = 0;
+        try {
+          index = std::stol(corner.substr(0, corner.find('/')));
+        } catch (const std::exception&) {
+          throw InputError(where + ": face corner '" + corner + "' is not a vertex index");
+        }
+        const long count = static_cast<long>(vertices.size());
+        const long resolved = index > 0 ? index - 1 : count + index;
+        require_input(index != 0 && resolved >= 0 && resolved < count,
+                      where + ": face refers to vertex " + std::to_string(index) + " but " +
+                          std::to_string(count) + " vertices are defined so far");
+        polygon.push_back(static_cast<int>(resolved));
+      }
+      for (size_t k = 1; k + 1 < polygon.size(); ++k)
+        piece_faces.back().push_back({polygon[0], polygon[k], polygon[k + 1]});
+    }
+  }
+  std::vector<TriangleMesh> pieces;
+  for (const auto& faces : piece_faces) {
+    if (faces.empty()) continue;
+    std::unordered_map<int, int> local;
+    TriangleMesh piece;
+    piece.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
+    std::vector<int> order;
+    for (size_t f = 0; f < faces.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        auto [it, inserted] = local.emplace(faces[f][k], static_cast<int>(order.size()));
+        if (inserted) order.push_back(faces[f][k]);
+        piece.faces(static_cast<Eigen::Index>(f), k) = it->second;
+      }
+    piece.vertices.resize(static_cast<Eigen::Index>(order.size()), 3);
+    for (size_t v = 0; v < order.size(); ++v)
+      piece.vertices.row(static_cast<Eigen::Index>(v)) = vertices[order[v]];
+    pieces.push_back(std::move(piece));
+  }
+  return pieces;
+}
+
 }  // namespace
 
 std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path, const Eigen::Vector3d& scale) {
@@ -108,6 +184,13 @@ std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path, co
   // vertices relative to the file; cleaning is the ObjectModel's job.
   const aiScene* scene = importer.ReadFile(file, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
   if (scene == nullptr || scene->mRootNode == nullptr) {
+    std::string extension = path.extension().string();
+    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (extension == ".obj") {
+      std::vector<TriangleMesh> pieces = read_obj_vertices_and_faces(path, scale);
+      require_input(!pieces.empty(), "mesh '" + file + "': contains no triangles");
+      return pieces;
+    }
     throw InputError("mesh '" + file + "': cannot be read (" + importer.GetErrorString() + ")");
   }
   std::vector<TriangleMesh> pieces;

@@ -1,0 +1,2 @@
+#pragma once
+#include "dexsynth/geometry/winding_number.h"
