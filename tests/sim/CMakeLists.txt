@@ -1,0 +1,3 @@
+find_package(mujoco 2.2 CONFIG REQUIRED)
+
+dexsynth_add_test(test_sim SOURCES test_sim.cpp LIBS dexsynth::sim mujoco::mujoco)

@@ -1,0 +1,89 @@
+#pragma once
+// The physics success test: runs a protocol on grasps in a SimScene and reports, per grasp, whether
+// the object held and why not. A grasp that diverges, overflows MuJoCo's buffers or raises a MuJoCo
+// error is a failed grasp with its reason recorded, never an exception (STYLE.md 5 and 8).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "dexsynth/sim/grasp_controller.h"
+#include "dexsynth/sim/scene.h"
+
+struct mjData_;
+
+namespace dexsynth {
+
+struct ValidateOptions {
+  ControllerOptions controller;
+  /// Strict protocol: keep testing the remaining directions after one fails (diagnostics); off, the
+  /// test stops at the first failure as DexGraspBench does, and untested directions read NaN.
+  bool run_all_directions = false;
+};
+
+struct GraspResult {
+  bool success = false;  ///< the protocol's success
+  bool filter_success =
+      false;            ///< success and (paper) the object ends within max_filter_distance of its start
+  std::string failure;  ///< empty on success; else "moved", "rotated", "penetration", "diverged",
+                        ///< "buffer_full", "simulator_error", "filter_distance"
+  /// Per force direction (Protocol::directions order): object displacement (m) and rotation (rad) at the
+  /// end of that direction's phase, from the protocol's reference pose; NaN when not run.
+  std::vector<double> displacement, rotation;
+  double final_distance = 0.0;       ///< object origin's distance from its start at the end, m
+  double grasp_penetration = 0.0;    ///< deepest hand-object penetration at the input grasp q, m (>= 0)
+  double initial_penetration = 0.0;  ///< the same at the starting configuration q_outer, m
+  bool penetration_flagged = false;  ///< either exceeds Protocol::flag_penetration
+  int contacts_after_closing = 0;    ///< hand-object contact points when the closing phase ends
+  int links_in_contact = 0;          ///< distinct hand links among them
+  bool diverged = false;
+  std::vector<std::string> warnings;  ///< MuJoCo warnings raised, with counts, and simulator errors
+  Eigen::VectorXd q_final;            ///< post-simulation q_full, base pose in the object's final frame
+  Eigen::VectorXd q_outer, q_inner;   ///< the controller's start and target (q_full)
+  ClosingDirections closing;          ///< per independent coordinate, as the controller used it
+};
+
+/// Per-thread MuJoCo state for one scene.
+class SimData {
+ public:
+  explicit SimData(const SimScene& scene);
+  ~SimData();
+  SimData(const SimData&) = delete;
+  SimData& operator=(const SimData&) = delete;
+  mjData_* get() const { return data_; }
+
+ private:
+  const SimScene* scene_;
+  mjData_* data_;
+};
+
+/// Tests one grasp (q_full, size num_full, object frame = world). `data` is reset first, so the result
+/// depends only on the scene and the grasp. Throws InputError only for a q of the wrong size.
+GraspResult validate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,
+                           const ValidateOptions& options = {});
+
+/// Tests every row of Q_full (n x num_full) in parallel on `threads` threads (0: TBB's default). The
+/// results, bit for bit, do not depend on the thread count.
+std::vector<GraspResult> validate_batch(const SimScene& scene, const Eigen::MatrixXd& Q_full,
+                                        const ValidateOptions& options = {}, int threads = 0);
+
+/// Simulation state at the end of a test, for pictures: the hand configuration (q_full in world) and
+/// the object pose. Runs the same test as validate_grasp.
+struct FinalState {
+  GraspResult result;
+  Eigen::VectorXd q_world;  ///< q_full with the base pose in world
+  Eigen::Vector3d p_WO = Eigen::Vector3d::Zero();
+  Eigen::Vector4d quat_WO = Eigen::Vector4d(1, 0, 0, 0);  ///< w x y z
+};
+FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,
+                          const ValidateOptions& options = {});
+
+/// Intrinsic XYZ angles (roll, pitch, yaw) of R = Rx(roll) Ry(pitch) Rz(yaw), each shifted by a multiple
+/// of 2 pi to lie nearest `near`.
+Eigen::Vector3d xyz_angles(const Eigen::Matrix3d& R, const Eigen::Vector3d& near = Eigen::Vector3d::Zero());
+/// Rx(roll) Ry(pitch) Rz(yaw).
+Eigen::Matrix3d rotation_xyz(const Eigen::Vector3d& angles);
+
+}  // namespace dexsynth

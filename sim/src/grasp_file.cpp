@@ -1,0 +1,264 @@
+#include "dexsynth/sim/grasp_file.h"
+
+#include <algorithm>
+#include <optional>
+#include <stdexcept>
+
+#include <hdf5.h>
+
+#include "dexsynth/core/error.h"
+#include "dexsynth/kinematics/hand_model.h"
+
+namespace dexsynth {
+namespace {
+
+// HDF5 prints its error stack to stderr by default; we report errors ourselves.
+void silence_hdf5() {
+  static bool done = false;
+  if (!done) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    done = true;
+  }
+}
+
+// Closes an HDF5 handle on scope exit.
+struct Handle {
+  hid_t id = -1;
+  herr_t (*closer)(hid_t) = nullptr;
+  Handle(hid_t value, herr_t (*close)(hid_t)) : id(value), closer(close) {}
+  ~Handle() {
+    if (id >= 0 && closer) closer(id);
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  operator hid_t() const { return id; }
+  bool ok() const { return id >= 0; }
+};
+
+void check(herr_t status, const std::string& what) {
+  if (status < 0) throw std::runtime_error("HDF5: " + what + " failed");
+}
+
+hid_t vlen_utf8() {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  return type;
+}
+
+// Reads a string or string-list attribute (vlen or fixed length).
+std::vector<std::string> read_strings(hid_t attribute) {
+  Handle type(H5Aget_type(attribute), H5Tclose);
+  Handle space(H5Aget_space(attribute), H5Sclose);
+  require_input(H5Tget_class(type) == H5T_STRING, "attribute is not a string");
+  const hssize_t count = std::max<hssize_t>(1, H5Sget_simple_extent_npoints(space));
+  std::vector<std::string> values;
+  if (H5Tis_variable_str(type) > 0) {
+    Handle memory(vlen_utf8(), H5Tclose);
+    std::vector<char*> buffer(count, nullptr);
+    check(H5Aread(attribute, memory, buffer.data()), "reading a string attribute");
+    for (char* s : buffer) values.emplace_back(s ? s : "");
+    Handle dataspace(H5Aget_space(attribute), H5Sclose);
+    H5Dvlen_reclaim(memory, dataspace, H5P_DEFAULT, buffer.data());
+  } else {
+    const size_t size = H5Tget_size(type);
+    std::vector<char> buffer(size * count + 1, '\0');
+    check(H5Aread(attribute, type, buffer.data()), "reading a string attribute");
+    for (hssize_t i = 0; i < count; ++i) {
+      std::string s(buffer.data() + i * size, size);
+      s.erase(s.find_last_not_of(std::string("\0 ", 2)) + 1);
+      values.push_back(s);
+    }
+  }
+  return values;
+}
+
+std::optional<std::vector<std::string>> find_strings(hid_t object, const char* name) {
+  if (H5Aexists(object, name) <= 0) return std::nullopt;
+  Handle attribute(H5Aopen(object, name, H5P_DEFAULT), H5Aclose);
+  if (!attribute.ok()) return std::nullopt;
+  return read_strings(attribute);
+}
+
+Handle open_file(const std::filesystem::path& path) {
+  silence_hdf5();
+  require_input(std::filesystem::exists(path), "grasp file '" + path.string() + "': no such file");
+  const hid_t id = H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  require_input(id >= 0, "grasp file '" + path.string() + "': not an HDF5 file");
+  return Handle(id, H5Fclose);
+}
+
+}  // namespace
+
+Eigen::MatrixXd read_matrix(const std::filesystem::path& path, const std::string& name) {
+  Handle file = open_file(path);
+  const std::string where = "'" + path.string() + "', dataset '" + name + "'";
+  require_input(H5Lexists(file, name.c_str(), H5P_DEFAULT) > 0, where + ": missing");
+  Handle dataset(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
+  require_input(dataset.ok(), where + ": cannot be opened");
+  Handle type(H5Dget_type(dataset), H5Tclose);
+  require_input(H5Tget_class(type) == H5T_FLOAT || H5Tget_class(type) == H5T_INTEGER,
+                where + ": not numeric");
+  Handle space(H5Dget_space(dataset), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  require_input(rank >= 0 && rank <= 2, where + ": rank " + std::to_string(rank) + ", expected 1 or 2");
+  hsize_t dims[2] = {1, 1};
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  const hsize_t rows = rank == 0 ? 1 : dims[0], cols = rank == 2 ? dims[1] : 1;
+  RowMatrixXd buffer(rows, cols);
+  if (rows * cols > 0)
+    check(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where);
+  return buffer;
+}
+
+std::string read_string_attribute(const std::filesystem::path& path, const std::string& name) {
+  Handle file = open_file(path);
+  const auto values = find_strings(file, name.c_str());
+  require_input(values && !values->empty(), "'" + path.string() + "': no string attribute '" + name + "'");
+  return values->front();
+}
+
+GraspSet read_grasp_file(const std::filesystem::path& path) {
+  GraspSet grasps;
+  {
+    Handle file = open_file(path);
+    require_input(H5Lexists(file, "q", H5P_DEFAULT) > 0,
+                  "grasp file '" + path.string() + "': no dataset 'q' (n x num_full float64 joint vectors)");
+    Handle dataset(H5Dopen2(file, "q", H5P_DEFAULT), H5Dclose);
+    Handle type(H5Dget_type(dataset), H5Tclose);
+    Handle space(H5Dget_space(dataset), H5Sclose);
+    require_input(H5Tget_class(type) == H5T_FLOAT && H5Sget_simple_extent_ndims(space) == 2,
+                  "grasp file '" + path.string() + "': dataset 'q' must be a 2-D float array (n x num_full)");
+    auto names = find_strings(file, "joint_names");
+    if (!names) names = find_strings(dataset, "joint_names");
+    require_input(names.has_value(), "grasp file '" + path.string() +
+                                         "': no string attribute 'joint_names' (the q_full joint order)");
+    grasps.joint_names = *names;
+    if (auto hand = find_strings(file, "hand"); hand && !hand->empty()) grasps.hand = hand->front();
+    if (auto object = find_strings(file, "object"); object && !object->empty())
+      grasps.object = object->front();
+  }
+  grasps.q = read_matrix(path, "q");
+  require_input(grasps.q.cols() == static_cast<Eigen::Index>(grasps.joint_names.size()),
+                "grasp file '" + path.string() + "': 'q' has " + std::to_string(grasps.q.cols()) +
+                    " columns but 'joint_names' lists " + std::to_string(grasps.joint_names.size()) +
+                    " joints");
+  return grasps;
+}
+
+void check_joint_names(const GraspSet& grasps, const HandModel& hand, const std::string& where) {
+  const std::vector<std::string> expected = hand.full_joint_names();
+  const size_t n = std::min(expected.size(), grasps.joint_names.size());
+  for (size_t i = 0; i < n; ++i)
+    require_input(grasps.joint_names[i] == expected[i],
+                  where + ": joint " + std::to_string(i) + " is '" + grasps.joint_names[i] + "' but hand '" +
+                      hand.name() + "' has '" + expected[i] + "' there (q_full order: " +
+                      std::to_string(HandModel::kNumVirtual) + " virtual joints, then the URDF joints)");
+  require_input(expected.size() == grasps.joint_names.size(),
+                where + ": " + std::to_string(grasps.joint_names.size()) + " joint names, hand '" +
+                    hand.name() + "' has " + std::to_string(expected.size()));
+}
+
+void write_grasp_file(const std::filesystem::path& path, const GraspSet& grasps) {
+  Hdf5Writer writer(path);
+  writer.write("q", grasps.q);
+  writer.attribute("joint_names", grasps.joint_names);
+  writer.attribute("hand", grasps.hand);
+  writer.attribute("object", grasps.object);
+  writer.close();
+}
+
+Hdf5Writer::Hdf5Writer(const std::filesystem::path& path) : path_(path.string()) {
+  silence_hdf5();
+  file_ = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  require_input(file_ >= 0, "cannot create HDF5 file '" + path_ + "'");
+}
+
+Hdf5Writer::~Hdf5Writer() {
+  if (file_ >= 0) H5Fclose(file_);
+}
+
+void Hdf5Writer::close() {
+  if (file_ >= 0) check(H5Fclose(file_), "closing '" + path_ + "'");
+  file_ = -1;
+}
+
+namespace {
+void write_dataset(hid_t file, const std::string& name, hid_t file_type, hid_t memory_type, int rank,
+                   const hsize_t* dims, const void* data) {
+  Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
+  Handle dataset(H5Dcreate2(file, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                 H5Dclose);
+  if (!dataset.ok()) throw std::runtime_error("HDF5: cannot create dataset '" + name + "'");
+  bool empty = false;
+  for (int i = 0; i < rank; ++i) empty |= dims[i] == 0;
+  if (!empty)
+    check(H5Dwrite(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "writing '" + name + "'");
+}
+}  // namespace
+
+void Hdf5Writer::write(const std::string& name, const Eigen::MatrixXd& matrix) {
+  const RowMatrixXd rows = matrix;
+  const hsize_t dims[2] = {static_cast<hsize_t>(matrix.rows()), static_cast<hsize_t>(matrix.cols())};
+  write_dataset(file_, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, dims, rows.data());
+}
+void Hdf5Writer::write(const std::string& name, const std::vector<double>& values) {
+  const hsize_t dims[1] = {values.size()};
+  write_dataset(file_, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, dims, values.data());
+}
+void Hdf5Writer::write(const std::string& name, const std::vector<std::int32_t>& values) {
+  const hsize_t dims[1] = {values.size()};
+  write_dataset(file_, name, H5T_STD_I32LE, H5T_NATIVE_INT32, 1, dims, values.data());
+}
+void Hdf5Writer::write(const std::string& name, const Eigen::MatrixXi& matrix) {
+  const Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows = matrix;
+  const hsize_t dims[2] = {static_cast<hsize_t>(matrix.rows()), static_cast<hsize_t>(matrix.cols())};
+  write_dataset(file_, name, H5T_STD_I32LE, H5T_NATIVE_INT, 2, dims, rows.data());
+}
+void Hdf5Writer::write_bool(const std::string& name, const std::vector<std::uint8_t>& values) {
+  const hsize_t dims[1] = {values.size()};
+  write_dataset(file_, name, H5T_STD_U8LE, H5T_NATIVE_UINT8, 1, dims, values.data());
+}
+void Hdf5Writer::write(const std::string& name, const std::vector<std::string>& values) {
+  std::vector<const char*> pointers;
+  for (const std::string& s : values) pointers.push_back(s.c_str());
+  Handle type(vlen_utf8(), H5Tclose);
+  const hsize_t dims[1] = {values.size()};
+  write_dataset(file_, name, type, type, 1, dims, pointers.data());
+}
+
+namespace {
+void write_string_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values,
+                            bool scalar) {
+  Handle type(vlen_utf8(), H5Tclose);
+  const hsize_t dims[1] = {values.size()};
+  Handle space(scalar ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, dims, nullptr), H5Sclose);
+  Handle attribute(H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (!attribute.ok()) throw std::runtime_error("HDF5: cannot create attribute '" + name + "'");
+  std::vector<const char*> pointers;
+  for (const std::string& s : values) pointers.push_back(s.c_str());
+  if (!values.empty()) check(H5Awrite(attribute, type, pointers.data()), "writing attribute '" + name + "'");
+}
+}  // namespace
+
+void Hdf5Writer::attribute(const std::string& name, const std::string& value) {
+  write_string_attribute(file_, name, {value}, true);
+}
+void Hdf5Writer::attribute(const std::string& name, const std::vector<std::string>& values) {
+  write_string_attribute(file_, name, values, false);
+}
+void Hdf5Writer::attribute(const std::string& name, double value) {
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle attribute(H5Acreate2(file_, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT),
+                   H5Aclose);
+  if (!attribute.ok()) throw std::runtime_error("HDF5: cannot create attribute '" + name + "'");
+  check(H5Awrite(attribute, H5T_NATIVE_DOUBLE, &value), "writing attribute '" + name + "'");
+}
+void Hdf5Writer::dataset_attribute(const std::string& dataset, const std::string& name,
+                                   const std::string& value) {
+  Handle handle(H5Dopen2(file_, dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!handle.ok()) throw std::runtime_error("HDF5: no dataset '" + dataset + "'");
+  write_string_attribute(handle, name, {value}, true);
+}
+
+}  // namespace dexsynth

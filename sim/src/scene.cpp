@@ -1,0 +1,470 @@
+#include "dexsynth/sim/scene.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <mujoco/mujoco.h>
+#include <tinyxml2.h>
+#include <Eigen/Geometry>
+
+#include "dexsynth/core/error.h"
+#include "dexsynth/kinematics/forward_kinematics.h"
+
+namespace dexsynth {
+namespace {
+
+constexpr const char* kObjectBody = "dexsynth_object";
+constexpr const char* kHandTarget = "dexsynth_hand_target";
+
+// MuJoCo errors end the process by default; as exceptions they become one failed grasp or a clear
+// message. Warnings are counted in mjData::warning, which is what the validator reads.
+void throw_mujoco_error(const char* message) { throw std::runtime_error(std::string("MuJoCo: ") + message); }
+void ignore_mujoco_warning(const char*) {}
+
+std::string num(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value == 0.0 ? 0.0 : value);
+  return buffer;
+}
+std::string num9(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.9g", value == 0.0 ? 0.0 : value);
+  return buffer;
+}
+std::string vec(const Eigen::Vector3d& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
+std::string quat(const Eigen::Matrix3d& R) {
+  Eigen::Quaterniond q(R);
+  q.normalize();
+  return num(q.w()) + " " + num(q.x()) + " " + num(q.y()) + " " + num(q.z());
+}
+template <size_t N>
+std::string list(const std::array<double, N>& values) {
+  std::string out;
+  for (size_t i = 0; i < N; ++i) out += (i ? " " : "") + num(values[i]);
+  return out;
+}
+
+std::string xml_escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string vertex_list(const Points3& vertices, const Eigen::Isometry3d& X = Eigen::Isometry3d::Identity()) {
+  std::string out;
+  out.reserve(vertices.rows() * 36);
+  for (Eigen::Index i = 0; i < vertices.rows(); ++i) {
+    const Eigen::Vector3d p = X * Eigen::Vector3d(vertices.row(i).transpose());
+    out += num9(p.x()) + " " + num9(p.y()) + " " + num9(p.z()) + " ";
+  }
+  return out;
+}
+
+struct UrdfInertial {
+  double mass = 0.0;
+  Eigen::Vector3d p_LCm = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d I_L = Eigen::Matrix3d::Zero();  // about the centre of mass, link axes
+};
+
+Eigen::Vector3d parse_triple(const char* text) {
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  if (text) std::sscanf(text, "%lf %lf %lf", &v.x(), &v.y(), &v.z());
+  return v;
+}
+
+// The HandModel keeps no masses: read each link's <inertial> from the URDF. Links without one get
+// their inertia from their collision geometry (MuJoCo's inertiafromgeom).
+std::map<std::string, UrdfInertial> read_urdf_inertials(const std::filesystem::path& urdf) {
+  std::map<std::string, UrdfInertial> inertials;
+  tinyxml2::XMLDocument document;
+  if (document.LoadFile(urdf.string().c_str()) != tinyxml2::XML_SUCCESS) return inertials;
+  const tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
+  if (!robot) return inertials;
+  for (const auto* link = robot->FirstChildElement("link"); link; link = link->NextSiblingElement("link")) {
+    const auto* inertial = link->FirstChildElement("inertial");
+    const char* name = link->Attribute("name");
+    if (!inertial || !name) continue;
+    UrdfInertial value;
+    if (const auto* mass = inertial->FirstChildElement("mass"))
+      value.mass = mass->DoubleAttribute("value", 0.0);
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    if (const auto* origin = inertial->FirstChildElement("origin")) {
+      value.p_LCm = parse_triple(origin->Attribute("xyz"));
+      const Eigen::Vector3d rpy = parse_triple(origin->Attribute("rpy"));
+      R = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+           Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+           Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+              .toRotationMatrix();
+    }
+    Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
+    if (const auto* inertia = inertial->FirstChildElement("inertia")) {
+      I(0, 0) = inertia->DoubleAttribute("ixx", 0.0);
+      I(1, 1) = inertia->DoubleAttribute("iyy", 0.0);
+      I(2, 2) = inertia->DoubleAttribute("izz", 0.0);
+      I(0, 1) = I(1, 0) = inertia->DoubleAttribute("ixy", 0.0);
+      I(0, 2) = I(2, 0) = inertia->DoubleAttribute("ixz", 0.0);
+      I(1, 2) = I(2, 1) = inertia->DoubleAttribute("iyz", 0.0);
+    }
+    value.I_L = R * I * R.transpose();
+    if (value.mass > 0.0 && std::isfinite(value.mass)) inertials[name] = value;
+  }
+  return inertials;
+}
+
+struct XmlInput {
+  const HandModel* hand;
+  const SimObject* object;
+  const Protocol* protocol;
+  const SceneOptions* options;
+  MassProperties mass;
+  std::map<std::string, UrdfInertial> inertials;
+  std::vector<std::pair<std::string, std::string>> excluded;
+};
+
+void write_geom(std::ostringstream& xml, const LinkGeometry& geometry, const std::string& mesh_name,
+                const std::string& attributes) {
+  const Shape& shape = geometry.shape;
+  const std::string pose =
+      " pos=\"" + vec(geometry.X_LG.translation()) + "\" quat=\"" + quat(geometry.X_LG.linear()) + "\"";
+  switch (shape.type) {
+    case ShapeType::kBox:
+      xml << "<geom type=\"box\" size=\"" << vec(0.5 * shape.box_size) << "\"" << pose << attributes
+          << "/>\n";
+      break;
+    case ShapeType::kSphere:
+      xml << "<geom type=\"sphere\" size=\"" << num(shape.radius) << "\"" << pose << attributes << "/>\n";
+      break;
+    case ShapeType::kCylinder:
+      xml << "<geom type=\"cylinder\" size=\"" << num(shape.radius) << " " << num(0.5 * shape.length) << "\""
+          << pose << attributes << "/>\n";
+      break;
+    case ShapeType::kMesh:
+      xml << "<geom type=\"mesh\" mesh=\"" << mesh_name << "\"" << pose << attributes << "/>\n";
+      break;
+  }
+}
+
+std::string generate_mjcf(const XmlInput& in) {
+  const HandModel& hand = *in.hand;
+  const Protocol& p = *in.protocol;
+  const bool weld = p.base_hold == BaseHold::kWeld;
+  std::ostringstream xml;
+  xml << "<mujoco model=\"dexsynth_" << xml_escape(hand.name()) << "\">\n";
+  // Radians (MJCF defaults to degrees); inertia from geometry only for links the URDF gives none;
+  // balanceinertia for URDF inertias that break the triangle inequality (Allegro).
+  xml << "<compiler angle=\"radian\" inertiafromgeom=\"auto\" balanceinertia=\"true\" boundmass=\"1e-5\" "
+         "boundinertia=\"1e-11\"/>\n";
+  xml << "<option timestep=\"" << num(p.timestep) << "\" gravity=\"" << list(p.gravity) << "\" integrator=\""
+      << p.integrator << "\" cone=\"" << p.cone << "\" impratio=\"" << num(p.impratio)
+      << "\" noslip_iterations=\"" << p.noslip_iterations << "\" iterations=\"" << p.solver_iterations
+      << "\" tolerance=\"" << num(p.tolerance) << "\"/>\n";
+  xml << "<size nconmax=\"300\" njmax=\"1200\"/>\n";
+  const std::string friction =
+      num(p.friction) + " " + num(p.torsional_friction) + " " + num(p.rolling_friction);
+  const std::string contact_bits =
+      p.hand_self_collision ? " contype=\"1\" conaffinity=\"1\"" : " contype=\"1\" conaffinity=\"2\"";
+  std::string hand_geom = contact_bits + " condim=\"" + std::to_string(p.condim) + "\" friction=\"" +
+                          friction + "\" solref=\"" + list(p.hand_solref) + "\" solimp=\"" +
+                          list(p.hand_solimp) + "\"";
+  std::string object_geom = std::string(p.hand_self_collision ? " contype=\"1\" conaffinity=\"1\""
+                                                              : " contype=\"2\" conaffinity=\"1\"") +
+                            " condim=\"" + std::to_string(p.condim) + "\" friction=\"" + friction +
+                            "\" solref=\"" + list(p.object_solref) + "\" solimp=\"" + list(p.object_solimp) +
+                            "\"";
+  if (in.options->for_rendering) {
+    hand_geom += " rgba=\"0.72 0.74 0.8 1\"";
+    object_geom += " rgba=\"0.95 0.55 0.2 1\"";
+    xml << "<visual><global offwidth=\"" << in.options->offscreen_width << "\" offheight=\""
+        << in.options->offscreen_height << "\"/><quality shadowsize=\"2048\" offsamples=\"4\"/>"
+        << "<headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.5 0.5 0.5\"/></visual>\n";
+  }
+
+  // Meshes: vertices only, so that MuJoCo builds (and collides with) their convex hull.
+  xml << "<asset>\n";
+  if (in.options->for_rendering)
+    xml << "<texture name=\"sky\" type=\"skybox\" builtin=\"gradient\" rgb1=\"1 1 1\" rgb2=\"0.75 0.82 0.9\" "
+           "width=\"64\" height=\"64\"/>\n";
+  std::map<std::pair<int, int>, std::string> mesh_names;
+  for (int l = 0; l < hand.num_links(); ++l)
+    for (size_t g = 0; g < hand.link(l).collisions.size(); ++g) {
+      const Shape& shape = hand.link(l).collisions[g].shape;
+      if (shape.type != ShapeType::kMesh) continue;
+      require_input(shape.mesh && shape.mesh->num_vertices() >= 4,
+                    "hand '" + hand.name() + "', link '" + hand.link(l).name + "': collision mesh '" +
+                        shape.mesh_path + "' has fewer than 4 vertices");
+      const std::string name = "hand_mesh_" + std::to_string(l) + "_" + std::to_string(g);
+      mesh_names[{l, static_cast<int>(g)}] = name;
+      xml << "<mesh name=\"" << name << "\" vertex=\"" << vertex_list(shape.mesh->vertices) << "\"/>\n";
+    }
+  for (size_t i = 0; i < in.object->convex_pieces.size(); ++i) {
+    const TriangleMesh& piece = in.object->convex_pieces[i];
+    require_input(piece.num_vertices() >= 4, "object '" + in.object->name + "': convex piece " +
+                                                 std::to_string(i) + " has fewer than 4 vertices");
+    xml << "<mesh name=\"object_piece_" << i << "\" vertex=\"" << vertex_list(piece.vertices) << "\"/>\n";
+  }
+  xml << "</asset>\n";
+
+  xml << "<worldbody>\n";
+  if (in.options->for_rendering)
+    xml << "<light directional=\"true\" pos=\"0 0 1\" dir=\"-0.3 -0.3 -1\" diffuse=\"0.6 0.6 0.6\" "
+           "castshadow=\"false\"/>\n";
+  if (weld) xml << "<body name=\"" << kHandTarget << "\" mocap=\"true\"/>\n";
+
+  // Hand bodies, depth first from the URDF root.
+  std::function<void(int)> write_body = [&](int l) {
+    const Link& link = hand.link(l);
+    if (link.is_virtual && l != hand.base_link()) return;  // virtual tips: no geometry, nothing to simulate
+    const bool base = l == hand.base_link();
+    xml << "<body name=\"" << xml_escape(link.name) << "\"";
+    if (!base)
+      xml << " pos=\"" << vec(link.joint.X_PJ.translation()) << "\" quat=\"" << quat(link.joint.X_PJ.linear())
+          << "\"";
+    xml << ">\n";
+    if (auto it = in.inertials.find(link.name); it != in.inertials.end()) {
+      const UrdfInertial& inertial = it->second;
+      const Eigen::Matrix3d& I = inertial.I_L;
+      xml << "<inertial pos=\"" << vec(inertial.p_LCm) << "\" mass=\"" << num(inertial.mass)
+          << "\" fullinertia=\"" << num(I(0, 0)) << " " << num(I(1, 1)) << " " << num(I(2, 2)) << " "
+          << num(I(0, 1)) << " " << num(I(0, 2)) << " " << num(I(1, 2)) << "\"/>\n";
+    }
+    auto joint_attributes = [&](bool is_virtual) {
+      const double damping = is_virtual ? p.base_damping : p.finger_damping;
+      return " damping=\"" + num(damping) + "\" armature=\"" + num(p.armature) + "\"";
+    };
+    if (base) {
+      const char* axes[3] = {"1 0 0", "0 1 0", "0 0 1"};
+      for (int i = 0; i < HandModel::kNumVirtual; ++i) {
+        const Joint& joint = hand.link(hand.full_joint_link(i)).joint;
+        xml << "<joint name=\"" << xml_escape(joint.name) << "\" type=\"" << (i < 3 ? "slide" : "hinge")
+            << "\" axis=\"" << axes[i % 3] << "\" limited=\"false\"" << joint_attributes(true) << "/>\n";
+      }
+    } else if (link.joint.is_movable()) {
+      const Joint& joint = link.joint;
+      const bool limited = std::isfinite(joint.lower) && std::isfinite(joint.upper);
+      xml << "<joint name=\"" << xml_escape(joint.name) << "\" type=\""
+          << (joint.type == JointType::kPrismatic ? "slide" : "hinge") << "\" axis=\"" << vec(joint.axis_J)
+          << "\"";
+      if (limited)
+        xml << " limited=\"true\" range=\"" << num(joint.lower) << " " << num(joint.upper) << "\"";
+      else
+        xml << " limited=\"false\"";
+      xml << joint_attributes(false) << "/>\n";
+    }
+    for (size_t g = 0; g < link.collisions.size(); ++g) {
+      const auto it = mesh_names.find({l, static_cast<int>(g)});
+      write_geom(xml, link.collisions[g], it == mesh_names.end() ? "" : it->second, hand_geom);
+    }
+    for (int child : link.children) write_body(child);
+    xml << "</body>\n";
+  };
+  write_body(hand.base_link());
+
+  // The object: a free body at O = world.
+  {
+    const MassProperties& m = in.mass;
+    const Eigen::Matrix3d& I = m.I_Cm;
+    xml << "<body name=\"" << kObjectBody << "\">\n<freejoint name=\"" << kObjectBody << "_free\"/>\n";
+    xml << "<inertial pos=\"" << vec(m.p_OCm) << "\" mass=\"" << num(m.mass) << "\" fullinertia=\""
+        << num(I(0, 0)) << " " << num(I(1, 1)) << " " << num(I(2, 2)) << " " << num(I(0, 1)) << " "
+        << num(I(0, 2)) << " " << num(I(1, 2)) << "\"/>\n";
+    for (size_t i = 0; i < in.object->convex_pieces.size(); ++i)
+      xml << "<geom type=\"mesh\" mesh=\"object_piece_" << i << "\"" << object_geom << "/>\n";
+    xml << "</body>\n";
+  }
+  xml << "</worldbody>\n";
+
+  if (!in.excluded.empty()) {
+    xml << "<contact>\n";
+    for (const auto& [a, b] : in.excluded)
+      xml << "<exclude body1=\"" << xml_escape(a) << "\" body2=\"" << xml_escape(b) << "\"/>\n";
+    xml << "</contact>\n";
+  }
+  if (weld)
+    xml << "<equality><weld body1=\"" << kHandTarget << "\" body2=\""
+        << xml_escape(hand.link(hand.base_link()).name) << "\" relpose=\"0 0 0 1 0 0 0\"/></equality>\n";
+
+  // Position actuators: every URDF joint; the virtual joints too unless the root is welded.
+  xml << "<actuator>\n";
+  for (int i = 0; i < hand.num_full(); ++i) {
+    const Joint& joint = hand.link(hand.full_joint_link(i)).joint;
+    if (joint.is_virtual && weld) continue;
+    const double kp = joint.is_virtual ? p.base_stiffness : p.finger_stiffness;
+    xml << "<position name=\"act:" << xml_escape(joint.name) << "\" joint=\"" << xml_escape(joint.name)
+        << "\" kp=\"" << num(kp) << "\" ctrllimited=\"false\" forcelimited=\"false\"/>\n";
+  }
+  xml << "</actuator>\n</mujoco>\n";
+  return xml.str();
+}
+
+std::mutex& mujoco_compile_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+mjModel* compile(const std::string& text) {
+  std::lock_guard<std::mutex> lock(mujoco_compile_mutex());
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* name = "dexsynth_scene.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(text.size())) != 0)
+    throw std::runtime_error("MuJoCo VFS: cannot make the scene file");
+  std::memcpy(vfs->filedata[vfs->nfile - 1], text.data(), text.size());
+  char error[1024] = "";
+  mjModel* model = nullptr;
+  try {
+    model = mj_loadXML(name, vfs.get(), error, sizeof error);
+  } catch (...) {
+    mj_deleteVFS(vfs.get());
+    throw;
+  }
+  mj_deleteVFS(vfs.get());
+  require_input(model != nullptr, std::string("MuJoCo refused the generated scene: ") + error);
+  return model;
+}
+
+}  // namespace
+
+void install_mujoco_handlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_error = throw_mujoco_error;
+    mju_user_warning = ignore_mujoco_warning;
+  });
+}
+
+SimScene::~SimScene() {
+  if (model_) mj_deleteModel(model_);
+}
+SimScene::SimScene(SimScene&& other) noexcept { *this = std::move(other); }
+SimScene& SimScene::operator=(SimScene&& other) noexcept {
+  if (this == &other) return *this;
+  if (model_) mj_deleteModel(model_);
+  model_ = other.model_;
+  other.model_ = nullptr;
+  hand_ = other.hand_;
+  protocol_ = std::move(other.protocol_);
+  object_mass_ = other.object_mass_;
+  object_name_ = std::move(other.object_name_);
+  mjcf_ = std::move(other.mjcf_);
+  qpos_of_full_ = std::move(other.qpos_of_full_);
+  dof_of_full_ = std::move(other.dof_of_full_);
+  actuator_of_full_ = std::move(other.actuator_of_full_);
+  object_body_ = other.object_body_;
+  object_qpos_ = other.object_qpos_;
+  object_dof_ = other.object_dof_;
+  mocap_ = other.mocap_;
+  geom_role_ = std::move(other.geom_role_);
+  excluded_pairs_ = std::move(other.excluded_pairs_);
+  return *this;
+}
+
+SimScene SimScene::build(const HandModel& hand, const SimObject& object, const Protocol& protocol,
+                         const SceneOptions& options) {
+  install_mujoco_handlers();
+  protocol.validate();
+  XmlInput in{&hand, &object, &protocol, &options, {}, {}, {}};
+  in.mass = compute_mass_properties(
+      object.convex_pieces, protocol.density,
+      protocol.object_mass > 0.0 ? std::optional<double>(protocol.object_mass) : object.mass_override);
+  in.inertials = read_urdf_inertials(hand.source_path());
+
+  SimScene scene;
+  scene.hand_ = &hand;
+  scene.protocol_ = protocol;
+  scene.object_mass_ = in.mass;
+  scene.object_name_ = object.name;
+  scene.mjcf_ = generate_mjcf(in);
+  scene.model_ = compile(scene.mjcf_);
+
+  auto body_role = [&](const mjModel* m) {
+    const int object_body = mj_name2id(m, mjOBJ_BODY, kObjectBody);
+    std::vector<int> role(m->ngeom, 0);
+    for (int g = 0; g < m->ngeom; ++g)
+      role[g] = m->geom_bodyid[g] == object_body ? 2 : (m->geom_bodyid[g] > 0 ? 1 : 0);
+    return role;
+  };
+
+  if (protocol.hand_self_collision) {
+    // Hand link pairs that touch at rest (zero and canonical configurations) would push each other apart
+    // for ever: switch their contacts off, then compile again.
+    const mjModel* m = scene.model_;
+    const std::vector<int> role = body_role(m);
+    mjData* d = mj_makeData(m);
+    std::set<std::pair<int, int>> pairs;
+    const Eigen::VectorXd canonical = hand.canonical_full_configuration();
+    for (int c = 0; c < 2; ++c) {
+      mj_resetData(m, d);
+      for (int i = 0; i < hand.num_full(); ++i) {
+        const int joint = mj_name2id(m, mjOBJ_JOINT, hand.link(hand.full_joint_link(i)).joint.name.c_str());
+        d->qpos[m->jnt_qposadr[joint]] = c == 0 ? 0.0 : canonical[i];
+      }
+      d->qpos[m->jnt_qposadr[mj_name2id(m, mjOBJ_JOINT, (std::string(kObjectBody) + "_free").c_str())] + 2] =
+          100.0;
+      mj_kinematics(m, d);
+      mj_collision(m, d);
+      for (int k = 0; k < d->ncon; ++k) {
+        const mjContact& contact = d->contact[k];
+        if (role[contact.geom1] != 1 || role[contact.geom2] != 1) continue;
+        const int a = m->geom_bodyid[contact.geom1], b = m->geom_bodyid[contact.geom2];
+        pairs.insert({std::min(a, b), std::max(a, b)});
+      }
+    }
+    for (const auto& [a, b] : pairs)
+      in.excluded.push_back({mj_id2name(m, mjOBJ_BODY, a), mj_id2name(m, mjOBJ_BODY, b)});
+    mj_deleteData(d);
+    if (!in.excluded.empty()) {
+      mj_deleteModel(scene.model_);
+      scene.model_ = nullptr;
+      scene.mjcf_ = generate_mjcf(in);
+      scene.model_ = compile(scene.mjcf_);
+    }
+    scene.excluded_pairs_ = in.excluded;
+  }
+
+  const mjModel* m = scene.model_;
+  scene.geom_role_ = body_role(m);
+  scene.object_body_ = mj_name2id(m, mjOBJ_BODY, kObjectBody);
+  const int free_joint = mj_name2id(m, mjOBJ_JOINT, (std::string(kObjectBody) + "_free").c_str());
+  scene.object_qpos_ = m->jnt_qposadr[free_joint];
+  scene.object_dof_ = m->jnt_dofadr[free_joint];
+  if (protocol.base_hold == BaseHold::kWeld)
+    scene.mocap_ = m->body_mocapid[mj_name2id(m, mjOBJ_BODY, kHandTarget)];
+  for (int i = 0; i < hand.num_full(); ++i) {
+    const std::string& name = hand.link(hand.full_joint_link(i)).joint.name;
+    const int joint = mj_name2id(m, mjOBJ_JOINT, name.c_str());
+    if (joint < 0) throw std::logic_error("scene: joint '" + name + "' missing from the compiled model");
+    scene.qpos_of_full_.push_back(m->jnt_qposadr[joint]);
+    scene.dof_of_full_.push_back(m->jnt_dofadr[joint]);
+    scene.actuator_of_full_.push_back(mj_name2id(m, mjOBJ_ACTUATOR, ("act:" + name).c_str()));
+  }
+  return scene;
+}
+
+}  // namespace dexsynth

@@ -1,0 +1,283 @@
+// The physics success test against answers known in advance: mass properties of a box, the scene's
+// kinematics against dexsynth's FK, a free object under the protocol's force (F = m a, Euler steps), an
+// open hand far away, firm enclosing grasps of the demo hand, determinism across thread counts, and
+// the deep-penetration flag.
+
+#include <cmath>
+#include <iostream>
+#include <numbers>
+
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+#include <Eigen/Geometry>
+
+#include "dexsynth/core/error.h"
+#include "dexsynth/core/random.h"
+#include "dexsynth/kinematics/forward_kinematics.h"
+#include "dexsynth/sim/validator.h"
+#include "sim_fixtures.h"
+#include "test_support.h"
+
+namespace dexsynth {
+namespace {
+
+std::string describe(const GraspResult& r) {
+  std::ostringstream out;
+  out << "success " << r.success << " failure '" << r.failure << "' contacts " << r.contacts_after_closing
+      << " links " << r.links_in_contact << " penetration " << r.grasp_penetration << "/"
+      << r.initial_penetration << " displacement";
+  for (double d : r.displacement) out << " " << d;
+  out << " rotation";
+  for (double d : r.rotation) out << " " << d;
+  for (const auto& w : r.warnings) out << " [" << w << "]";
+  return out.str();
+}
+
+TEST(MassProperties, BoxMatchesClosedForm) {
+  const Eigen::Vector3d size(0.04, 0.06, 0.1);
+  SimObject box = testing::box_object(size);
+  for (int i = 0; i < box.convex_pieces[0].num_vertices(); ++i)
+    box.convex_pieces[0].vertices.row(i) += Eigen::RowVector3d(0.3, -0.2, 0.1);
+  const MassProperties props = compute_mass_properties(box.convex_pieces, 500.0);
+  const double volume = size.prod(), mass = 500.0 * volume;
+  EXPECT_NEAR(props.volume, volume, 1e-15);
+  EXPECT_NEAR(props.mass, mass, 1e-12);
+  EXPECT_NEAR((props.p_OCm - Eigen::Vector3d(0.3, -0.2, 0.1)).norm(), 0.0, 1e-12);
+  const Eigen::Vector3d s2 = size.cwiseProduct(size);
+  const Eigen::Vector3d diagonal(mass / 12 * (s2.y() + s2.z()), mass / 12 * (s2.x() + s2.z()),
+                                 mass / 12 * (s2.x() + s2.y()));
+  EXPECT_NEAR((props.I_Cm - Eigen::Matrix3d(diagonal.asDiagonal())).norm(), 0.0, 1e-12 * diagonal.norm());
+
+  const MassProperties heavy = compute_mass_properties(box.convex_pieces, 500.0, 0.1);
+  EXPECT_DOUBLE_EQ(heavy.mass, 0.1);
+  EXPECT_NEAR(heavy.I_Cm(0, 0), 0.1 / 12 * (s2.y() + s2.z()), 1e-14);
+
+  SimObject open = box;
+  open.convex_pieces[0].faces.conservativeResize(open.convex_pieces[0].num_faces() - 2, 3);
+  EXPECT_NO_THROW(compute_mass_properties(open.convex_pieces, 500.0));  // leaks volume but stays positive
+  SimObject empty;
+  EXPECT_THROW(compute_mass_properties(empty.convex_pieces, 500.0), InputError);
+}
+
+TEST(MassProperties, CylinderApproachesClosedForm) {
+  const SimObject cylinder = testing::cylinder_object_along_y(0.03, 0.1);
+  const MassProperties props = compute_mass_properties(cylinder.convex_pieces, 1000.0);
+  const double volume = std::numbers::pi * 0.03 * 0.03 * 0.1;
+  EXPECT_NEAR(props.volume / volume, 1.0, 0.005);  // 64-gon inscribed in the circle
+  EXPECT_NEAR(props.I_Cm(1, 1) / (0.5 * props.mass * 0.03 * 0.03), 1.0, 0.01);
+}
+
+TEST(Protocol, PresetsCarryTheIssuesConstants) {
+  const Protocol paper = Protocol::paper();
+  EXPECT_EQ(paper.gravity, (std::array<double, 3>{0, 0, 0}));
+  EXPECT_DOUBLE_EQ(paper.timestep * paper.substeps, 0.01);
+  EXPECT_EQ(paper.substeps, 2);
+  EXPECT_DOUBLE_EQ(paper.finger_stiffness, 1000.0);
+  EXPECT_DOUBLE_EQ(paper.finger_damping, 200.0);
+  EXPECT_DOUBLE_EQ(paper.base_stiffness, 1000.0);
+  EXPECT_DOUBLE_EQ(paper.friction, 3.0);
+  EXPECT_DOUBLE_EQ(paper.density, 500.0);
+  EXPECT_DOUBLE_EQ(paper.closing_time, 1.0);
+  EXPECT_DOUBLE_EQ(paper.force_acceleration, 0.5);
+  EXPECT_DOUBLE_EQ(paper.force_time, 1.0);
+  EXPECT_DOUBLE_EQ(paper.max_displacement, 0.02);
+  EXPECT_DOUBLE_EQ(paper.max_filter_distance, 0.05);
+  ASSERT_EQ(paper.directions.size(), 6u);
+  EXPECT_EQ(paper.directions[0], (std::array<double, 3>{1, 0, 0}));
+  EXPECT_EQ(paper.directions[3], (std::array<double, 3>{-1, 0, 0}));
+
+  const Protocol strict = Protocol::strict();
+  EXPECT_DOUBLE_EQ(strict.friction, 0.6);
+  EXPECT_DOUBLE_EQ(strict.torsional_friction, 0.02);
+  EXPECT_EQ(strict.cone, "elliptic");
+  EXPECT_EQ(strict.condim, 4);
+  EXPECT_EQ(strict.noslip_iterations, 2);
+  EXPECT_DOUBLE_EQ(strict.impratio, 10.0);
+  EXPECT_DOUBLE_EQ(strict.force_acceleration, 10.0);
+  EXPECT_DOUBLE_EQ(strict.force_time, 2.0);
+  EXPECT_DOUBLE_EQ(strict.max_displacement, 0.05);
+  EXPECT_NEAR(strict.max_rotation, 15.0 * std::numbers::pi / 180.0, 1e-15);
+  EXPECT_DOUBLE_EQ(strict.max_initial_penetration, 0.01);
+  EXPECT_EQ(strict.schedule, ForceSchedule::kFreshReset);
+
+  for (const std::string& name : Protocol::preset_names()) {
+    const std::string json = Protocol::preset(name).to_json();
+    for (const char* key :
+         {"timestep", "friction", "finger_stiffness", "directions", "max_displacement", "density"})
+      EXPECT_NE(json.find(std::string("\"") + key + "\""), std::string::npos) << name << " lacks " << key;
+  }
+  EXPECT_THROW(Protocol::preset("lenient"), InputError);
+}
+
+class DemoHandSim : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { hand_ = new HandModel(HandModel::from_urdf(testing::demo_hand_urdf())); }
+  static void TearDownTestSuite() { delete hand_; }
+  static HandModel* hand_;
+};
+HandModel* DemoHandSim::hand_ = nullptr;
+
+TEST_F(DemoHandSim, SceneKinematicsMatchDexsynthFk) {
+  const SimScene scene = SimScene::build(*hand_, testing::box_object({0.04, 0.04, 0.04}), Protocol::paper());
+  const mjModel* m = scene.model();
+  EXPECT_EQ(m->nu, hand_->num_full());  // every joint, virtual ones included, has an actuator
+  mjData* d = mj_makeData(m);
+  HandData data(*hand_);
+  Random random(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd q(hand_->num_independent());
+    for (int k = 0; k < q.size(); ++k) {
+      const double lo = std::max(-3.0, hand_->independent_lower()[k]),
+                   hi = std::min(3.0, hand_->independent_upper()[k]);
+      q[k] = random.uniform(lo, hi);
+    }
+    for (int k = 0; k < 3; ++k) q[k] = random.uniform(-0.3, 0.3);
+    const Eigen::VectorXd q_full = hand_->full_from_independent(q);
+    forward_kinematics(*hand_, data, q_full);
+    mj_resetData(m, d);
+    for (int i = 0; i < q_full.size(); ++i) d->qpos[scene.qpos_address(i)] = q_full[i];
+    mj_kinematics(m, d);
+    for (int link = 0; link < hand_->num_links(); ++link) {
+      const int body = mj_name2id(m, mjOBJ_BODY, hand_->link(link).name.c_str());
+      if (body < 0) continue;
+      const Eigen::Vector3d p(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]);
+      const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R(d->xmat + 9 * body);
+      EXPECT_LT((p - data.X_WL[link].translation()).norm(), 1e-12) << hand_->link(link).name;
+      EXPECT_LT((R - data.X_WL[link].linear()).norm(), 1e-12) << hand_->link(link).name;
+    }
+  }
+  mj_deleteData(d);
+}
+
+TEST_F(DemoHandSim, ObjectMassAndForceFollowNewton) {
+  const Eigen::Vector3d size(0.04, 0.05, 0.06);
+  const SimScene scene = SimScene::build(*hand_, testing::box_object(size), Protocol::paper());
+  const double mass = 500.0 * size.prod();
+  EXPECT_NEAR(scene.model()->body_mass[scene.object_body()], mass, 1e-12);
+  EXPECT_NEAR(scene.object_mass().mass, mass, 1e-12);
+
+  // The hand 1 m away: the object flies free. Semi-implicit Euler from rest under a: after n steps of h,
+  // x = a h^2 n (n + 1) / 2, v = a h n.
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(hand_->num_full());
+  q[0] = 1.0;
+  SimData data(scene);
+  const GraspResult r = validate_grasp(scene, data, q);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.failure, "moved");
+  EXPECT_EQ(r.contacts_after_closing, 0);
+  const double a = 0.5, h = 0.005;
+  const int n = 200;
+  const double x1 = a * h * h * n * (n + 1) / 2;  // +x phase
+  EXPECT_NEAR(r.displacement[0], x1, 1e-9) << describe(r);
+  // After +x then +y: x = x1 + v1 T, y = x1.
+  const double v1 = a * h * n, T = 1.0;
+  EXPECT_NEAR(r.displacement[1], std::hypot(x1 + v1 * T, x1), 1e-9);
+  EXPECT_TRUE(r.warnings.empty());
+  EXPECT_FALSE(r.diverged);
+
+  // A 1 N push for 0.1 s straight through MuJoCo: a = F / m.
+  mjData* d = data.get();
+  mj_resetData(scene.model(), d);
+  for (int i = 0; i < hand_->num_full(); ++i) d->qpos[scene.qpos_address(i)] = q[i];
+  d->ctrl[scene.actuator(0)] = 1.0;
+  d->xfrc_applied[6 * scene.object_body() + 2] = 1.0;
+  for (int i = 0; i < 20; ++i) mj_step(scene.model(), d);
+  EXPECT_NEAR(d->qvel[scene.object_dof() + 2], 1.0 / mass * 20 * h, 1e-9);
+}
+
+TEST_F(DemoHandSim, OpenHandFarFromTheObjectFails) {
+  const SimScene scene = SimScene::build(*hand_, testing::box_object({0.04, 0.04, 0.04}), Protocol::paper());
+  const Eigen::VectorXd q = testing::demo_open_configuration(*hand_, Eigen::Vector3d(0.25, 0.0, 0.0));
+  SimData data(scene);
+  const GraspResult r = validate_grasp(scene, data, q);
+  EXPECT_FALSE(r.success) << describe(r);
+  EXPECT_FALSE(r.filter_success);
+  EXPECT_EQ(r.contacts_after_closing, 0);
+  EXPECT_GT(r.displacement.back(), 0.5);
+  const SimScene strict =
+      SimScene::build(*hand_, testing::box_object({0.04, 0.04, 0.04}), Protocol::strict());
+  SimData strict_data(strict);
+  const GraspResult s = validate_grasp(strict, strict_data, q);
+  EXPECT_FALSE(s.success) << describe(s);
+}
+
+struct EnclosedObject {
+  const char* label;
+  SimObject object;
+  Eigen::Vector3d p_HC;
+};
+
+std::vector<EnclosedObject> enclosed_objects() {
+  return {
+      {"box", testing::box_object({0.04, 0.07, 0.04}), testing::demo_object_centre(0.02, 0.02)},
+      {"cylinder", testing::cylinder_object_along_y(0.022, 0.07), testing::demo_object_centre(0.022, 0.022)}};
+}
+
+TEST_F(DemoHandSim, FirmEnclosingGraspsSucceedUnderPaper) {
+  for (const EnclosedObject& item : enclosed_objects()) {
+    const SimScene scene = SimScene::build(*hand_, item.object, Protocol::paper());
+    const Eigen::VectorXd q = testing::demo_enclosing_grasp(scene, item.p_HC);
+    SimData data(scene);
+    const GraspResult r = validate_grasp(scene, data, q);
+    std::cout << item.label << " grasp q: " << q.transpose() << "\n  " << describe(r) << "\n";
+    EXPECT_TRUE(r.success) << item.label << ": " << describe(r);
+    EXPECT_TRUE(r.filter_success) << item.label;
+    EXPECT_LT(r.grasp_penetration, 0.002) << item.label;
+    EXPECT_GE(r.links_in_contact, 3) << item.label;
+    EXPECT_LT(r.displacement.back(), 0.005) << item.label;
+    // The final q, re-expressed in the object's frame, still holds the object where it was.
+    EXPECT_LT((r.q_final.head<3>() - q.head<3>()).norm(), 0.01) << item.label;
+  }
+}
+
+TEST_F(DemoHandSim, BatchesAreDeterministicWhateverTheThreadCount) {
+  const EnclosedObject item = enclosed_objects()[1];
+  const SimScene scene = SimScene::build(*hand_, item.object, Protocol::paper());
+  const Eigen::VectorXd q = testing::demo_enclosing_grasp(scene, item.p_HC);
+  Random random(11);
+  Eigen::MatrixXd Q(6, q.size());
+  for (int i = 0; i < Q.rows(); ++i) {
+    Q.row(i) = q.transpose();
+    for (int k = 0; k < 3; ++k) Q(i, k) += random.uniform(-0.01, 0.01);
+  }
+  const std::vector<GraspResult> one = validate_batch(scene, Q, {}, 1);
+  const std::vector<GraspResult> two = validate_batch(scene, Q, {}, 2);
+  const std::vector<GraspResult> again = validate_batch(scene, Q, {}, 2);
+  for (int i = 0; i < Q.rows(); ++i) {
+    for (const auto* other : {&two[i], &again[i]}) {
+      EXPECT_EQ(one[i].success, other->success);
+      EXPECT_EQ(one[i].displacement, other->displacement);  // bitwise
+      EXPECT_EQ(one[i].rotation, other->rotation);
+      EXPECT_TRUE((one[i].q_final.array() == other->q_final.array()).all());
+      EXPECT_EQ(one[i].contacts_after_closing, other->contacts_after_closing);
+    }
+  }
+}
+
+// The paper's protocol has no penetration gate (its test would pass a palm sunk into the object): the
+// grasp is flagged. The strict protocol fails it at once.
+TEST_F(DemoHandSim, DeepInitialPenetrationIsFlaggedAndFailsStrict) {
+  const EnclosedObject item = enclosed_objects()[0];
+  for (const Protocol& protocol : {Protocol::paper(), Protocol::strict()}) {
+    const SimScene scene = SimScene::build(*hand_, item.object, protocol);
+    Eigen::VectorXd q = testing::demo_enclosing_grasp(scene, item.p_HC);
+    q[0] += 0.025;  // the palm 2.5 cm into the box
+    SimData data(scene);
+    const GraspResult r = validate_grasp(scene, data, q);
+    EXPECT_TRUE(r.penetration_flagged) << protocol.name << ": " << describe(r);
+    EXPECT_GT(r.grasp_penetration, 0.015) << protocol.name;
+    if (protocol.name == "strict") {
+      EXPECT_FALSE(r.success) << describe(r);
+      EXPECT_EQ(r.failure, "penetration");
+    }
+  }
+}
+
+TEST_F(DemoHandSim, WrongSizedQIsAnInputError) {
+  const SimScene scene = SimScene::build(*hand_, testing::box_object({0.04, 0.04, 0.04}), Protocol::paper());
+  SimData data(scene);
+  EXPECT_THROW(validate_grasp(scene, data, Eigen::VectorXd::Zero(3)), InputError);
+}
+
+}  // namespace
+}  // namespace dexsynth
