@@ -3,6 +3,6 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 find_package(NLopt CONFIG REQUIRED)
 
 dexsynth_add_module(solver
-  SOURCES src/problem.cpp src/ipopt_adapter.cpp src/nlopt_adapter.cpp
-  PUBLIC dexsynth::energies
+  SOURCES src/problem.cpp src/ipopt_adapter.cpp src/nlopt_adapter.cpp src/synthesis.cpp
+  PUBLIC dexsynth::energies TBB::tbb
   PRIVATE PkgConfig::IPOPT NLopt::nlopt)

@@ -1,4 +1,5 @@
 #include <chrono>
+#include <mutex>
 #include <sstream>
 
 #include <coin/IpIpoptApplication.hpp>
@@ -185,12 +186,20 @@ class DerivativeTestJournal final : public Ipopt::Journal {
   }
 };
 
+/// Debian's Ipopt solves with sequential MUMPS, whose Fortran modules keep global state: two solves at once
+/// crash it ("PB allocation in DMUMPS_LOAD_INIT", seen here). Solves are serialised; run processes
+/// (--shard, MPI) for parallel Ipopt.
+std::mutex mumps_mutex;
+
 }  // namespace
 
 IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd& q0,
                              const IpoptOptions& options) {
   problem.check_start(q0);
   const Eigen::VectorXd start = q0.cwiseMax(problem.lower()).cwiseMin(problem.upper());
+  // The whole life of the application: its MUMPS interface counts instances in a static to set up and
+  // tear down MUMPS' (fake) MPI.
+  std::lock_guard<std::mutex> lock(mumps_mutex);
   const auto begin = std::chrono::steady_clock::now();
   Ipopt::SmartPtr<GraspTnlp> nlp = new GraspTnlp(problem, start, options);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();

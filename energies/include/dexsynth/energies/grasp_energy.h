@@ -24,14 +24,15 @@ struct ContactCandidates {
   std::vector<LinkPoint> select(const std::vector<int>& choice) const;
 };
 
-/// Weights of the default terms. The residuals are squared, so distances enter as m^2: a weight of 1e4
-/// makes a 1 cm contact gap cost as much as a unit force-closure residual.
+/// Weights of the default terms. The residuals are squared, so distances enter as m^2: the contact
+/// weight 1e5 makes a 1 mm gap cost 0.1, a tenth of a unit force-closure residual. Chosen on Allegro
+/// around a 4 cm sphere (tests/solver/test_synthesis.cpp): median contact gap 0.7 mm, penetration 0.5 mm.
 struct EnergyWeights {
   double force_closure = 1.0;
-  double contact_distance = 1e4;
+  double contact_distance = 1e5;
   double hand_penetration = 1e5;
   double joint_limits = 1e2;
-  double palm_orientation = 10.0;
+  double palm_orientation = 1e4;
   double table = 1e5;
 };
 

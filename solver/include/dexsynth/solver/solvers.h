@@ -20,7 +20,8 @@ struct IpoptOptions {
   int max_iterations = 100;
   double tolerance = 1e-6;             ///< Ipopt `tol`
   double acceptable_tolerance = 1e-4;  ///< Ipopt `acceptable_tol`
-  double max_seconds = 10.0;           ///< Ipopt `max_cpu_time`
+  double max_seconds =
+      60.0;  ///< Ipopt `max_cpu_time`: a safety net only (a time limit makes results machine-dependent)
   HessianApproximation hessian = HessianApproximation::kGaussNewton;
   double gauss_newton_damping = 1e-6;  ///< relative to the largest diagonal entry of 2 J^T J
   int print_level = 0;
@@ -37,7 +38,8 @@ struct IpoptReport {
   int derivative_test_errors = -1;
 };
 
-/// Refines q0 (independent coordinates; clamped into the bounds) with Ipopt.
+/// Refines q0 (independent coordinates; clamped into the bounds) with Ipopt. Thread-safe, but solves are
+/// serialised: Debian's Ipopt uses sequential MUMPS, which is not re-entrant.
 IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd& q0,
                              const IpoptOptions& options = {});
 
@@ -47,7 +49,7 @@ struct NloptOptions {
   int max_evaluations = 1000;
   double relative_x_tolerance = 1e-6;
   double relative_f_tolerance = 1e-10;
-  double max_seconds = 10.0;
+  double max_seconds = 60.0;  ///< a safety net only (a time limit makes results machine-dependent)
 };
 
 /// Refines q0 with NLopt. Constraints are passed as inequalities/equalities when the algorithm supports

@@ -1,0 +1,110 @@
+#pragma once
+// Grasp synthesis: initialise around the object, explore with annealed noisy gradient steps and
+// contact switches (DFC / DexGraspNet style), then polish each sample with Ipopt (or NLopt) with its
+// contacts fixed. Every grasp has its own seed derived from (options.seed, index), so the output does
+// not depend on the thread count.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "dexsynth/energies/grasp_energy.h"
+#include "dexsynth/geometry/shape.h"
+#include "dexsynth/solver/solvers.h"
+
+namespace dexsynth {
+
+/// What synthesis reads of an object: its field and surface samples with outward normals (the
+/// initialiser's candidate approach points).
+struct SynthesisObject {
+  const ObjectField& field;
+  SurfaceSamples surface;
+};
+
+struct PalmConstraint {
+  Eigen::Vector3d direction_W = Eigen::Vector3d(0, 0, -1);  ///< where the palm should face (top-down: -z)
+  double cone_degrees = 30.0;
+};
+
+struct TableConstraint {
+  Eigen::Vector3d normal_W = Eigen::Vector3d::UnitZ();
+  double offset = 0.0;  ///< the plane normal . p = offset; nothing of the hand below it
+};
+
+struct InitializerOptions {
+  double back_off_min = 0.01;  ///< palm centre distance beyond the approach point along its normal (m)
+  double back_off_max = 0.05;
+  double jitter_degrees = 30.0;  ///< approach direction within this cone around the inward normal
+  double joint_sigma = 0.1;      ///< truncated normal around the canonical pose, in units of joint range
+};
+
+struct ExplorerOptions {
+  int steps = 200;
+  double step_size = 0.005;  ///< per-coordinate step of the normalised gradient
+  double step_decay = 0.95;  ///< every `step_decay_interval` steps
+  int step_decay_interval = 50;
+  double temperature = 1.0;         ///< Metropolis temperature, in energy units
+  double temperature_decay = 0.95;  ///< every `temperature_decay_interval` steps
+  int temperature_decay_interval = 30;
+  double switch_probability = 0.5;  ///< chance per step that one finger's contact moves to another candidate
+  double noise = 0.0;               ///< extra Gaussian noise on each step, in units of step_size
+};
+
+enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
+
+struct SynthesisOptions {
+  int num_grasps = 16;
+  std::uint64_t seed = 0;
+  RefinementSolver solver = RefinementSolver::kIpopt;
+  EnergyWeights weights;
+  int candidates_per_finger = 24;
+  InitializerOptions initializer;
+  ExplorerOptions explorer;
+  IpoptOptions ipopt;
+  NloptOptions nlopt;
+  std::optional<PalmConstraint> palm;
+  std::optional<TableConstraint> table;
+  /// Instead of the initialiser: start grasp i from initial_q_full[i % size] (full vectors).
+  std::vector<Eigen::VectorXd> initial_q_full;
+  int threads = 0;  ///< 0: TBB's default
+};
+
+struct GraspResult {
+  std::uint64_t seed = 0;
+  Eigen::VectorXd q_full;             ///< the grasp (full joint vector, base pose included)
+  double energy = 0.0;                ///< weighted total at the grasp
+  std::vector<double> terms;          ///< weighted energy per term (SynthesisResult::term_names)
+  std::vector<int> contacts;          ///< candidate index per finger
+  double explore_energy = 0.0;        ///< energy after exploration, before refinement
+  double max_contact_distance = 0.0;  ///< max |phi| over the contacts (m)
+  double max_penetration = 0.0;       ///< deepest hand point-cloud point inside the object (m, >= 0)
+  SolveSummary summary;               ///< of the refinement (empty solver name for explore-only)
+};
+
+struct SynthesisResult {
+  std::vector<GraspResult> grasps;
+  std::vector<std::string> term_names;
+  double seconds = 0.0;
+};
+
+/// Called after each finished grasp with (finished, total); from worker threads, serialised.
+using ProgressCallback = std::function<void(int, int)>;
+
+/// Synthesises options.num_grasps grasps. Throws InputError for bad options (N < 0, an object that is
+/// tiny next to the fingers, a NaN initial q, contradictory constraints) naming the option.
+SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
+                           const SynthesisOptions& options, const ProgressCallback& progress = {});
+
+/// The initialiser alone (exposed for tests and the D(R,O) hook): an independent q.
+Eigen::VectorXd initial_configuration(const HandModel& hand, const PalmFrame& palm,
+                                      const SynthesisObject& object, const SynthesisOptions& options,
+                                      Random& random);
+
+/// Independent q whose base pose is X_WB with the given finger joints (q's virtual part replaced).
+Eigen::VectorXd with_base_pose(const HandModel& hand, const Eigen::Isometry3d& X_WB, Eigen::VectorXd q);
+
+}  // namespace dexsynth

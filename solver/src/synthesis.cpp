@@ -1,0 +1,276 @@
+#include "dexsynth/solver/synthesis.h"
+
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <Eigen/Geometry>
+
+#include "dexsynth/core/error.h"
+
+namespace dexsynth {
+namespace {
+
+constexpr double kDegree = M_PI / 180.0;
+
+/// SplitMix64: decorrelated per-grasp seeds from one run seed.
+std::uint64_t grasp_seed(std::uint64_t seed, std::uint64_t index) {
+  std::uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (index + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+/// A unit vector within `cone` radians of `axis`, uniform over the spherical cap.
+Eigen::Vector3d jitter_direction(const Eigen::Vector3d& axis, double cone, Random& random) {
+  const double cos_angle = 1.0 - random.uniform() * (1.0 - std::cos(cone));
+  const double sin_angle = std::sqrt(std::max(0.0, 1.0 - cos_angle * cos_angle));
+  const double phi = 2 * M_PI * random.uniform();
+  const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
+  return (cos_angle * axis + sin_angle * (std::cos(phi) * u + std::sin(phi) * v)).normalized();
+}
+
+double truncated_normal(double mean, double sigma, double low, double high, Random& random) {
+  for (int attempt = 0; attempt < 32; ++attempt) {
+    const double value = random.normal(mean, sigma);
+    if (value >= low && value <= high) return value;
+  }
+  return std::clamp(mean, low, high);
+}
+
+/// The energy every stage of a run uses: the default terms plus the palm and table constraints.
+GraspEnergy build_energy(const HandModel& hand, const ObjectField& field, const PalmFrame& palm,
+                         const SynthesisOptions& options) {
+  GraspEnergy energy = GraspEnergy::with_default_terms(hand, field, options.weights);
+  if (options.palm)
+    energy.add(std::make_shared<PalmOrientationTerm>(palm, options.palm->direction_W,
+                                                     options.palm->cone_degrees * kDegree),
+               options.weights.palm_orientation);
+  if (options.table) {
+    std::vector<LinkPoint> probes;
+    const HandPointCloud& cloud = hand.point_cloud();
+    for (int k = 0; k < cloud.size(); ++k) probes.push_back({cloud.link[k], cloud.p_L.row(k).transpose()});
+    energy.add(std::make_shared<TablePlaneTerm>(probes, options.table->normal_W, options.table->offset),
+               options.weights.table);
+  }
+  return energy;
+}
+
+void check_options(const HandModel& hand, const SynthesisObject& object, const SynthesisOptions& options) {
+  require_input(options.num_grasps > 0, "synthesis: the number of grasps must be positive (got " +
+                                            std::to_string(options.num_grasps) + ")");
+  require_input(object.surface.points.rows() > 0, "synthesis: the object has no surface samples");
+  require_input(!hand.finger_tips().empty(), "synthesis: hand '" + hand.name() + "' has no fingertips");
+  // An object smaller than a fingertip cannot be held between fingertips.
+  const Eigen::Vector3d extent =
+      object.surface.points.colwise().maxCoeff() - object.surface.points.colwise().minCoeff();
+  double fingertip_size = 0.0;
+  for (const FingerTip& tip : hand.finger_tips()) {
+    for (const LinkGeometry& piece : hand.link(tip.finger_link).collisions) {
+      const TriangleMesh mesh = piece.shape.tessellate(8);
+      fingertip_size = std::max(fingertip_size, (mesh.max_corner() - mesh.min_corner()).minCoeff());
+    }
+  }
+  require_input(extent.maxCoeff() >= 0.5 * fingertip_size,
+                "synthesis: the object is " + std::to_string(1000 * extent.maxCoeff()) +
+                    " mm across, less than half the fingertip thickness of hand '" + hand.name() + "' (" +
+                    std::to_string(1000 * fingertip_size) + " mm): too small to grasp between fingers");
+  if (options.palm) {
+    require_input(options.palm->direction_W.allFinite() && options.palm->direction_W.norm() > 1e-9,
+                  "synthesis: --palm-direction must be a non-zero vector");
+    require_input(options.palm->cone_degrees >= 0 && options.palm->cone_degrees <= 180,
+                  "synthesis: the palm cone must be within [0, 180] degrees");
+  }
+  if (options.palm && options.table) {
+    // A palm that must face up along the table normal would have to sit under the object, below the table.
+    const double angle = std::acos(std::clamp(
+        options.palm->direction_W.normalized().dot(options.table->normal_W.normalized()), -1.0, 1.0));
+    require_input(
+        angle + options.palm->cone_degrees * kDegree > M_PI / 2,
+        "synthesis: contradictory constraints: every palm direction allowed by the palm cone points up "
+        "from below the table plane");
+  }
+  for (size_t i = 0; i < options.initial_q_full.size(); ++i) {
+    const Eigen::VectorXd& q = options.initial_q_full[i];
+    require_input(q.size() == hand.num_full(), "synthesis: initial q " + std::to_string(i) + " has " +
+                                                   std::to_string(q.size()) + " values, the hand needs " +
+                                                   std::to_string(hand.num_full()));
+    require_input(q.allFinite(),
+                  "synthesis: initial q " + std::to_string(i) + " has a NaN or infinite value");
+  }
+}
+
+}  // namespace
+
+Eigen::VectorXd with_base_pose(const HandModel& hand, const Eigen::Isometry3d& X_WB, Eigen::VectorXd q) {
+  // X_WB = Trans(x, y, z) Rx(roll) Ry(pitch) Rz(yaw): Eigen's XYZ Euler angles are exactly these.
+  const Eigen::Vector3d angles = X_WB.linear().eulerAngles(0, 1, 2);
+  q.head<3>() = X_WB.translation();
+  q.segment<3>(3) = angles;
+  (void)hand;
+  return q;
+}
+
+Eigen::VectorXd initial_configuration(const HandModel& hand, const PalmFrame& palm,
+                                      const SynthesisObject& object, const SynthesisOptions& options,
+                                      Random& random) {
+  const InitializerOptions& init = options.initializer;
+  Eigen::VectorXd q = hand.independent_from_full(hand.canonical_full_configuration());
+  const Eigen::VectorXd lower = hand.independent_lower(), upper = hand.independent_upper();
+  for (int i = HandModel::kNumVirtual; i < q.size(); ++i)
+    if (std::isfinite(lower[i]) && std::isfinite(upper[i]))
+      q[i] = truncated_normal(q[i], init.joint_sigma * (upper[i] - lower[i]), lower[i], upper[i], random);
+
+  // Palm link pose in the base frame at these joints (virtual joints zero: base = world).
+  HandData data(hand);
+  Eigen::VectorXd q_base = q;
+  q_base.head<6>().setZero();
+  forward_kinematics(hand, data, hand.full_from_independent(q_base));
+  const Eigen::Isometry3d X_BP = data.X_WL[palm.link];
+
+  const Points3& points = object.surface.points;
+  const Points3& normals = object.surface.normals;
+  const Eigen::Vector3d com = object.field.centre_of_mass();
+  const double cone = init.jitter_degrees * kDegree;
+  Eigen::Vector3d p = points.row(0), n = normals.row(0), approach = -n;
+  bool found = false;
+  for (int attempt = 0; attempt < 200 && !found; ++attempt) {
+    const int k = static_cast<int>(random.index(points.rows()));
+    p = points.row(k);
+    n = normals.row(k);
+    // Outward normals facing away from the centre: skips the insides of pockets, as the hull would.
+    if (n.dot(p - com) <= 0.0) continue;
+    approach = jitter_direction(-n, cone, random);
+    if (options.palm &&
+        approach.dot(options.palm->direction_W.normalized()) < std::cos(options.palm->cone_degrees * kDegree))
+      continue;
+    found = true;
+  }
+  if (!found && options.palm) {
+    // Approach from the side the palm must face: the surface point farthest against that direction.
+    const Eigen::Vector3d d = options.palm->direction_W.normalized();
+    Eigen::Index best;
+    (points * (-d)).maxCoeff(&best);
+    p = points.row(best);
+    n = -d;
+    approach = jitter_direction(d, options.palm->cone_degrees * kDegree, random);
+  }
+  const double roll = 2 * M_PI * random.uniform();
+  const Eigen::Matrix3d R_WP =
+      Eigen::AngleAxisd(roll, approach).toRotationMatrix() *
+      Eigen::Quaterniond::FromTwoVectors(palm.approach_P, approach).toRotationMatrix();
+  const double back_off = random.uniform(init.back_off_min, init.back_off_max);
+  Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
+  X_WP.linear() = R_WP;
+  X_WP.translation() = p - approach * back_off - R_WP * palm.centre_P;
+  return with_base_pose(hand, X_WP * X_BP.inverse(), q);
+}
+
+SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
+                           const SynthesisOptions& options, const ProgressCallback& progress) {
+  check_options(hand, object, options);
+  const auto begin = std::chrono::steady_clock::now();
+  const PalmFrame palm = estimate_palm_frame(hand);
+  const GraspEnergy energy = build_energy(hand, object.field, palm, options);
+  const ContactCandidates candidates =
+      ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed);
+  const Eigen::VectorXd lower = hand.independent_lower(), upper = hand.independent_upper();
+  SynthesisResult result;
+  result.term_names = energy.term_names();
+  result.grasps.resize(options.num_grasps);
+  std::mutex progress_mutex;
+  int finished = 0;
+
+  auto make_grasp = [&](int index) {
+    GraspResult& grasp = result.grasps[index];
+    grasp.seed = grasp_seed(options.seed, index);
+    Random random(grasp.seed);
+    HandData data(hand);
+    Eigen::VectorXd q =
+        options.initial_q_full.empty()
+            ? initial_configuration(hand, palm, object, options, random)
+            : hand.independent_from_full(options.initial_q_full[index % options.initial_q_full.size()]);
+    q = q.cwiseMax(lower).cwiseMin(upper);
+    std::vector<int> choice;
+    for (const auto& finger : candidates.per_finger)
+      choice.push_back(static_cast<int>(random.index(finger.size())));
+
+    // Exploration: RMS-normalised gradient steps, contact switches, Metropolis acceptance.
+    const ExplorerOptions& explore = options.explorer;
+    GraspEnergy::Evaluation current, proposal;
+    energy.evaluate(q, candidates.select(choice), data, current, true);
+    Eigen::VectorXd mean_square = current.gradient.cwiseAbs2();
+    for (int step = 0; step < explore.steps; ++step) {
+      const double step_size =
+          explore.step_size * std::pow(explore.step_decay, step / std::max(1, explore.step_decay_interval));
+      const double temperature =
+          explore.temperature *
+          std::pow(explore.temperature_decay, step / std::max(1, explore.temperature_decay_interval));
+      mean_square = 0.9 * mean_square + 0.1 * current.gradient.cwiseAbs2();
+      Eigen::VectorXd candidate_q =
+          q - step_size * current.gradient.cwiseQuotient((mean_square.cwiseSqrt().array() + 1e-12).matrix());
+      if (explore.noise > 0)
+        for (int i = 0; i < candidate_q.size(); ++i)
+          candidate_q[i] += explore.noise * step_size * random.normal();
+      candidate_q = candidate_q.cwiseMax(lower).cwiseMin(upper);
+      std::vector<int> candidate_choice = choice;
+      if (random.uniform() < explore.switch_probability) {
+        const int finger = static_cast<int>(random.index(candidate_choice.size()));
+        candidate_choice[finger] = static_cast<int>(random.index(candidates.per_finger[finger].size()));
+      }
+      energy.evaluate(candidate_q, candidates.select(candidate_choice), data, proposal, true);
+      const bool accept =
+          std::isfinite(proposal.value) &&
+          (proposal.value <= current.value ||
+           random.uniform() < std::exp((current.value - proposal.value) / std::max(temperature, 1e-300)));
+      if (accept) {
+        q = candidate_q;
+        choice = candidate_choice;
+        std::swap(current, proposal);
+      }
+    }
+    grasp.explore_energy = current.value;
+    grasp.contacts = choice;
+    const std::vector<LinkPoint> contacts = candidates.select(choice);
+
+    if (options.solver != RefinementSolver::kExploreOnly) {
+      const GraspProblem problem(energy, contacts);
+      grasp.summary = options.solver == RefinementSolver::kIpopt
+                          ? solve_with_ipopt(problem, q, options.ipopt).summary
+                          : solve_with_nlopt(problem, q, options.nlopt);
+      if (grasp.summary.final_energy <= current.value || !std::isfinite(current.value)) q = grasp.summary.q;
+    }
+    energy.evaluate(q, contacts, data, current, false);
+    grasp.q_full = hand.full_from_independent(q);
+    grasp.energy = current.value;
+    grasp.terms = current.term_values;
+    forward_kinematics(hand, data, grasp.q_full);
+    for (const LinkPoint& contact : contacts)
+      grasp.max_contact_distance = std::max(
+          grasp.max_contact_distance,
+          std::abs(object.field.signed_distance(data.X_WL[contact.link] * contact.p_L, nullptr, nullptr)));
+    const Points3 cloud = posed_point_cloud(hand, data);
+    for (int k = 0; k < cloud.rows(); ++k)
+      grasp.max_penetration = std::max(
+          grasp.max_penetration, -object.field.signed_distance(cloud.row(k).transpose(), nullptr, nullptr));
+    if (progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(++finished, options.num_grasps);
+    }
+  };
+
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, options.num_grasps, 1),
+                      [&](const tbb::blocked_range<int>& range) {
+                        for (int i = range.begin(); i != range.end(); ++i) make_grasp(i);
+                      });
+  });
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  return result;
+}
+
+}  // namespace dexsynth

@@ -1,0 +1,109 @@
+// Synthesis end to end on analytic objects: grasps touch without penetrating, the palm cone holds, the
+// output does not depend on the thread count, bad options are refused.
+
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "dexsynth/core/error.h"
+#include "dexsynth/solver/synthesis.h"
+#include "test_support.h"
+
+namespace dexsynth {
+namespace {
+
+SurfaceSamples sphere_surface(const Eigen::Vector3d& centre, double radius, int count) {
+  Random random(99);
+  SurfaceSamples samples = sample_surface(Shape::sphere(radius), count, random);
+  samples.points.rowwise() += centre.transpose();
+  return samples;
+}
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+TEST(Synthesis, AllegroGraspsTouchTheSphereWithoutPenetrating) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const SphereField field(Eigen::Vector3d::Zero(), 0.04);
+  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
+  SynthesisOptions options;
+  options.num_grasps = 12;
+  options.seed = 3;
+  const SynthesisResult result = synthesize(hand, object, options);
+  ASSERT_EQ(result.grasps.size(), 12u);
+  std::vector<double> distances, penetrations;
+  for (const GraspResult& grasp : result.grasps) {
+    distances.push_back(grasp.max_contact_distance);
+    penetrations.push_back(grasp.max_penetration);
+    EXPECT_EQ(grasp.q_full.size(), 22);
+  }
+  std::cout << "median max contact distance " << median(distances) << " m, median max penetration "
+            << median(penetrations) << " m, " << result.seconds << " s for 12 grasps\n";
+  EXPECT_LT(median(distances), 0.002);
+  EXPECT_LT(median(penetrations), 0.002);
+}
+
+TEST(Synthesis, SameSeedSameGraspsWhateverTheThreadCount) {
+  const HandModel hand = HandModel::from_urdf(testing::demo_hand_urdf());
+  const SphereField field(Eigen::Vector3d(0.0, 0.0, 0.0), 0.03);
+  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.03, 1024)};
+  SynthesisOptions options;
+  options.num_grasps = 6;
+  options.seed = 11;
+  options.threads = 1;
+  const SynthesisResult one = synthesize(hand, object, options);
+  options.threads = 2;
+  const SynthesisResult two = synthesize(hand, object, options);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(one.grasps[i].q_full, two.grasps[i].q_full) << i;
+    EXPECT_EQ(one.grasps[i].terms, two.grasps[i].terms) << i;
+  }
+  options.seed = 12;
+  EXPECT_NE(synthesize(hand, object, options).grasps[0].q_full, one.grasps[0].q_full);
+}
+
+TEST(Synthesis, PalmConeHolds) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const SphereField field(Eigen::Vector3d::Zero(), 0.04);
+  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
+  SynthesisOptions options;
+  options.num_grasps = 6;
+  options.palm = PalmConstraint{Eigen::Vector3d(0, 0, -1), 20.0};
+  const SynthesisResult result = synthesize(hand, object, options);
+  const PalmFrame palm = estimate_palm_frame(hand);
+  HandData data(hand);
+  for (const GraspResult& grasp : result.grasps) {
+    forward_kinematics(hand, data, grasp.q_full);
+    const Eigen::Vector3d a_W = data.X_WL[palm.link].linear() * palm.approach_P;
+    EXPECT_GT(a_W.dot(Eigen::Vector3d(0, 0, -1)), std::cos(22.0 * M_PI / 180)) << a_W.transpose();
+  }
+}
+
+TEST(Synthesis, BadOptionsAreRefused) {
+  const HandModel hand = HandModel::from_urdf(testing::demo_hand_urdf());
+  const SphereField field(Eigen::Vector3d::Zero(), 0.03);
+  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.03, 256)};
+  SynthesisOptions options;
+  options.num_grasps = 0;
+  EXPECT_THROW(synthesize(hand, object, options), InputError);
+  options.num_grasps = 1;
+  const SphereField speck(Eigen::Vector3d::Zero(), 0.001);
+  EXPECT_THROW(
+      synthesize(hand, SynthesisObject{speck, sphere_surface(Eigen::Vector3d::Zero(), 0.001, 64)}, options),
+      InputError);
+  options.palm = PalmConstraint{Eigen::Vector3d(0, 0, 1), 10.0};
+  options.table = TableConstraint{Eigen::Vector3d::UnitZ(), -0.03};
+  EXPECT_THROW(synthesize(hand, object, options), InputError);
+  options.palm.reset();
+  options.table.reset();
+  Eigen::VectorXd q = hand.canonical_full_configuration();
+  q[7] = NAN;
+  options.initial_q_full = {q};
+  EXPECT_THROW(synthesize(hand, object, options), InputError);
+}
+
+}  // namespace
+}  // namespace dexsynth
