@@ -136,7 +136,7 @@ int face_components(const TriangleMesh& mesh,
 
 }  // namespace
 
-double signed_volume(const TriangleMesh& mesh) {
+double signed_mesh_volume(const TriangleMesh& mesh) {
   double volume = 0.0;
   for (int f = 0; f < mesh.num_faces(); ++f) {
     const Eigen::Vector3d a = mesh.vertices.row(mesh.faces(f, 0));
@@ -184,7 +184,7 @@ void analyse_topology(const TriangleMesh& mesh, MeshReport& report) {
   }
   std::vector<int> label;
   report.components = face_components(mesh, edges, label);
-  report.signed_volume = signed_volume(mesh);
+  report.signed_volume = signed_mesh_volume(mesh);
 }
 
 TriangleMesh repair_mesh(const TriangleMesh& input, const RepairOptions& options, MeshReport& report) {

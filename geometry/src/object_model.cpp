@@ -269,6 +269,10 @@ void compute_normals(const TriangleMesh& mesh, std::vector<Eigen::Vector3d>& fac
 
 }  // namespace
 
+namespace {
+constexpr double kWindingAmbiguity = 0.3;
+}  // namespace
+
 DistanceQuery ObjectModel::query(const Eigen::Vector3d& p_OQ) const {
   const Data& data = *data_;
   DistanceQuery out;
@@ -302,7 +306,11 @@ DistanceQuery ObjectModel::query(const Eigen::Vector3d& p_OQ) const {
   if (data.rule == SignRule::kPseudoNormal) {
     inside = offset.dot(normal) < 0.0;
   } else {
-    inside = data.winding(p_OQ) > 0.5;
+    // The hierarchical value is within about 0.15 of the exact sum (docs/GEOMETRY.md); only when it is
+    // near 1/2 can that flip the answer, and then the exact sum decides.
+    double winding = data.winding(p_OQ);
+    if (std::abs(winding - 0.5) < kWindingAmbiguity) winding = dexsynth::winding_number(data.mesh, p_OQ);
+    inside = winding > 0.5;
     normal = data.face_normal[f];
   }
   out.distance = inside ? -distance : distance;

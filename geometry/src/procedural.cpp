@@ -182,7 +182,7 @@ TriangleMesh revolve(const std::vector<Eigen::Vector2d>& profile, int segments) 
       mesh.faces.row(f++) << ring_vertex(r, s), ring_vertex(r + 1, s), ring_vertex(r + 1, s + 1);
       mesh.faces.row(f++) << ring_vertex(r, s), ring_vertex(r + 1, s + 1), ring_vertex(r, s + 1);
     }
-  if (signed_volume(mesh) < 0.0)
+  if (signed_mesh_volume(mesh) < 0.0)
     for (int i = 0; i < mesh.num_faces(); ++i) std::swap(mesh.faces(i, 1), mesh.faces(i, 2));
   return mesh;
 }
@@ -549,7 +549,7 @@ TriangleMesh ProceduralShape::tessellate(int segments) const {
           mesh.faces.row(f++) << index(i, j), index(i + 1, j), index(i + 1, j + 1);
           mesh.faces.row(f++) << index(i, j), index(i + 1, j + 1), index(i, j + 1);
         }
-      if (signed_volume(mesh) < 0)
+      if (signed_mesh_volume(mesh) < 0)
         for (int i = 0; i < mesh.num_faces(); ++i) std::swap(mesh.faces(i, 1), mesh.faces(i, 2));
       return mesh;
     }

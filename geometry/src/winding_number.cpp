@@ -90,6 +90,8 @@ WindingNumberTree::WindingNumberTree(const TriangleMesh& mesh, double accuracy) 
         radius2 = std::max(
             radius2, (mesh.vertices.row(mesh.faces(order[i], k)).transpose() - node.center).squaredNorm());
     node.radius_squared = accuracy * accuracy * radius2;
+    for (int i = task.first; i < task.first + task.count; ++i)
+      node.second += area_normal[order[i]] * (centroid[order[i]] - node.center).transpose();
     if (task.count > kLeafSize) {
       int axis;
       (chi - clo).maxCoeff(&axis);
@@ -123,7 +125,12 @@ double WindingNumberTree::operator()(const Eigen::Vector3d& p) const {
     const Eigen::Vector3d r = node.center - p;
     const double r2 = r.squaredNorm();
     if (r2 > node.radius_squared) {
-      w += r.dot(node.dipole) / (4.0 * std::numbers::pi * r2 * std::sqrt(r2));
+      // Taylor expansion of sum_t a_t n_t . (c_t - p) / |c_t - p|^3 about the node centre: the dipole term
+      // and the second-order one, H : M with H = I / |r|^3 - 3 r r^T / |r|^5.
+      const double r3 = r2 * std::sqrt(r2);
+      const double first = r.dot(node.dipole) / r3;
+      const double second = (node.second.trace() - 3.0 * r.dot(node.second * r) / r2) / r3;
+      w += (first + second) / (4.0 * std::numbers::pi);
     } else if (node.left < 0) {
       for (int i = node.first; i < node.first + node.count; ++i) {
         const double* c = &corners_[9 * static_cast<size_t>(i)];

@@ -1,1 +1,3 @@
 dexsynth_add_test(test_shape SOURCES test_shape.cpp LIBS dexsynth::geometry)
+dexsynth_add_test(test_procedural SOURCES test_procedural.cpp LIBS dexsynth::geometry)
+dexsynth_add_test(test_object_model SOURCES test_object_model.cpp LIBS dexsynth::geometry)

@@ -62,6 +62,6 @@ TriangleMesh repair_mesh(const TriangleMesh& mesh, const RepairOptions& options,
 void analyse_topology(const TriangleMesh& mesh, MeshReport& report);
 
 /// Divergence-theorem volume (positive for outward faces of a closed mesh).
-double signed_volume(const TriangleMesh& mesh);
+double signed_mesh_volume(const TriangleMesh& mesh);
 
 }  // namespace dexsynth

@@ -1,7 +1,8 @@
 #pragma once
 // Generalised winding number of a triangle mesh (Jacobson et al. 2013): 1 inside a closed outward mesh,
 // 0 outside, and a smooth value in between for open or messy meshes, so w > 1/2 is an inside test that
-// does not need a closed mesh. The fast version is hierarchical (Barill et al. 2018, first order).
+// does not need a closed mesh. The fast version is hierarchical (Barill et al. 2018, with the
+// second-order far-field term).
 
 #include <vector>
 
@@ -29,6 +30,7 @@ class WindingNumberTree {
   struct Node {
     Eigen::Vector3d center = Eigen::Vector3d::Zero();  ///< area-weighted centroid of its faces
     Eigen::Vector3d dipole = Eigen::Vector3d::Zero();  ///< sum of area x unit normal of its faces
+    Eigen::Matrix3d second = Eigen::Matrix3d::Zero();  ///< sum of area x normal (centroid - center)^T
     double radius_squared = 0;  ///< (accuracy x radius)^2, radius bounding its faces from `center`
     int first = 0, count = 0;   ///< faces [first, first + count) when a leaf
     int left = -1, right = -1;  ///< children, -1 for a leaf
