@@ -3,11 +3,36 @@ find_package(tinyxml2 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 
+# Offscreen pictures need OSMesa (libosmesa6-dev) and libpng (libpng-dev): on by default when found.
+find_library(DEXSYNTH_OSMESA_LIBRARY OSMesa)
+find_path(DEXSYNTH_OSMESA_INCLUDE_DIR GL/osmesa.h)
+find_package(PNG QUIET)
+if(DEXSYNTH_OSMESA_LIBRARY AND DEXSYNTH_OSMESA_INCLUDE_DIR AND PNG_FOUND)
+  set(_dexsynth_rendering_default ON)
+else()
+  set(_dexsynth_rendering_default OFF)
+endif()
+option(DEXSYNTH_WITH_RENDERING "Build `dexsynth render` (MuJoCo offscreen rendering through OSMesa, PNG via libpng)"
+       ${_dexsynth_rendering_default})
+
 set(DEXSYNTH_SIM_SOURCES
   src/sim_object.cpp src/protocol.cpp src/grasp_controller.cpp src/scene.cpp src/validator.cpp
   src/grasp_file.cpp src/closing.cpp)
+if(DEXSYNTH_WITH_RENDERING)
+  if(NOT (DEXSYNTH_OSMESA_LIBRARY AND DEXSYNTH_OSMESA_INCLUDE_DIR AND PNG_FOUND))
+    message(FATAL_ERROR "DEXSYNTH_WITH_RENDERING needs libosmesa6-dev and libpng-dev")
+  endif()
+  list(APPEND DEXSYNTH_SIM_SOURCES src/render.cpp)
+else()
+  list(APPEND DEXSYNTH_SIM_SOURCES src/render_unavailable.cpp)
+endif()
+message(STATUS "dexsynth: rendering ${DEXSYNTH_WITH_RENDERING}")
 
 dexsynth_add_module(sim
   SOURCES ${DEXSYNTH_SIM_SOURCES}
   PUBLIC dexsynth::kinematics dexsynth::geometry Eigen3::Eigen
   PRIVATE mujoco::mujoco tinyxml2::tinyxml2 nlohmann_json::nlohmann_json TBB::tbb hdf5::hdf5)
+if(DEXSYNTH_WITH_RENDERING)
+  target_include_directories(dexsynth_sim PRIVATE ${DEXSYNTH_OSMESA_INCLUDE_DIR})
+  target_link_libraries(dexsynth_sim PRIVATE ${DEXSYNTH_OSMESA_LIBRARY} PNG::PNG)
+endif()

@@ -22,4 +22,13 @@ struct ClosingOptions {
 Eigen::VectorXd close_until_contact(const SimScene& scene, const Eigen::VectorXd& q_open,
                                     const ClosingDirections& direction, const ClosingOptions& options = {});
 
+/// A plausible grasp for any hand without the optimiser: the hand at `q_start` (q_full; its base pose is
+/// replaced) is placed with the midpoint of its palm centroid and fingertip centroid on the object's
+/// centre of mass, backed away along the palm-to-fingertips direction until no hand link penetrates the
+/// object, then closed with close_until_contact along the derived closing directions. `rotation` (intrinsic
+/// XYZ angles) turns the hand about the object first.
+Eigen::VectorXd place_and_close(const SimScene& scene, const Eigen::VectorXd& q_start,
+                                const Eigen::Vector3d& rotation = Eigen::Vector3d::Zero(),
+                                const ClosingOptions& options = {});
+
 }  // namespace dexsynth

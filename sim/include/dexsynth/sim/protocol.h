@@ -27,12 +27,14 @@ struct Protocol {
   double timestep = 0.005;  ///< MuJoCo step, s
   int substeps = 2;         ///< MuJoCo steps per control step
   std::array<double, 3> gravity = {0.0, 0.0, 0.0};
-  std::string integrator = "implicit";  ///< MuJoCo 2.2.2: Euler, RK4 or implicit
-  std::string cone = "pyramidal";       ///< friction cone: pyramidal or elliptic
-  int condim = 3;                       ///< contact dimensionality on every geom
-  double friction = 3.0;                ///< sliding friction on hand and object geoms
-  double torsional_friction = 0.005;    ///< used when condim >= 4
-  double rolling_friction = 0.0001;     ///< used when condim 6
+  /// MuJoCo 2.2.2: Euler (semi-implicit: joint damping, the only velocity-dependent force here, is
+  /// integrated implicitly), RK4 or implicit (the same for this model, and 3x slower in 2.2.2).
+  std::string integrator = "Euler";
+  std::string cone = "pyramidal";     ///< friction cone: pyramidal or elliptic
+  int condim = 3;                     ///< contact dimensionality on every geom
+  double friction = 3.0;              ///< sliding friction on hand and object geoms
+  double torsional_friction = 0.005;  ///< used when condim >= 4
+  double rolling_friction = 0.0001;   ///< used when condim 6
   double impratio = 1.0;
   int noslip_iterations = 0;
   int solver_iterations = 100;
