@@ -204,7 +204,7 @@ PalmFrame estimate_palm_frame(const HandModel& hand) {
     const Eigen::Vector3d spread = principal.eigenvalues().cwiseMax(0).cwiseSqrt();  // ascending
     const Eigen::Vector3d thinnest = principal.eigenvectors().col(0);
     // A flat palm whose face the closed fingers are in front of: its normal is the approach.
-    if (spread[0] < 0.6 * spread[1] && std::abs(thinnest.dot(approach)) > 0.3)
+    if (spread[0] < 0.6 * spread[1] && std::abs(thinnest.dot(approach)) > 0.5)
       approach = thinnest.dot(approach) > 0 ? thinnest : Eigen::Vector3d(-thinnest);
   }
   if (approach.norm() > 1e-9) palm.approach_P = approach.normalized();

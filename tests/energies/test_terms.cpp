@@ -10,6 +10,7 @@
 #include "dexsynth/core/derivative_check.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/energies/grasp_energy.h"
+#include "dexsynth/energies/object_model_field.h"
 #include "test_support.h"
 
 namespace dexsynth {
@@ -56,8 +57,10 @@ std::vector<std::shared_ptr<const EnergyTerm>> all_terms(const HandModel& model)
           std::make_shared<TablePlaneTerm>(probes, Eigen::Vector3d(0, 0.3, 1), -0.03)};
 }
 
-/// Worst relative error of each term's Jacobian over `samples` configurations near the object. Hinge terms
-/// are checked only where no residual sits within a step of its kink, where differences are meaningless.
+/// Worst relative error of each term's Jacobian over `samples` configurations near the object. The energies
+/// are piecewise smooth (hinges, grid cells): where a kink lies inside the difference stencil, differences
+/// with two step sizes disagree with each other, and that sample says nothing about the Jacobian; such
+/// samples are skipped and counted, and at most a tenth of them may be.
 std::map<std::string, double> worst_term_errors(const HandModel& model, const ObjectField& object,
                                                 int samples, std::uint64_t seed,
                                                 std::map<std::string, std::string>* where) {
@@ -66,6 +69,7 @@ std::map<std::string, double> worst_term_errors(const HandModel& model, const Ob
   std::map<std::string, double> worst;
   HandData data(model);
   for (const auto& term : all_terms(model)) {
+    int skipped = 0;
     for (int s = 0; s < samples; ++s) {
       Eigen::VectorXd q = configuration_near(model, object.centre_of_mass(), random);
       if (term->name() == "joint_limits") q += 0.2 * Eigen::VectorXd::Random(q.size());  // some outside
@@ -87,19 +91,21 @@ std::map<std::string, double> worst_term_errors(const HandModel& model, const Ob
       Eigen::Ref<Eigen::MatrixXd> J_ref = J;
       term->evaluate(TermInput{model, data, q, object, contacts}, r, &J_ref);
       EXPECT_EQ(r, residuals(q)) << term->name() << ": residuals differ with and without the Jacobian";
-      // Skip configurations where a hinge is within the difference step of switching.
       const DerivativeCheckResult check = check_derivatives(residuals, q, J, 1e-7);
-      const Eigen::MatrixXd difference = (check.numeric - J).cwiseAbs();
-      bool near_kink = false;
-      for (int i = 0; i < m; ++i)
-        if (r[i] == 0.0 && check.numeric.row(i).cwiseAbs().maxCoeff() > 0) near_kink = true;
-      if (near_kink && check.worst_relative_error > 1e-4) continue;
+      if (check.worst_relative_error > 1e-5) {
+        const DerivativeCheckResult finer = check_derivatives(residuals, q, J, 2.5e-8);
+        const double scale = std::max(J.cwiseAbs().maxCoeff(), 1e-12);
+        if ((finer.numeric - check.numeric).cwiseAbs().maxCoeff() / scale > 1e-4) {
+          ++skipped;
+          continue;
+        }
+      }
       if (check.worst_relative_error > worst[term->name()]) {
         worst[term->name()] = check.worst_relative_error;
         if (where) (*where)[term->name()] = check.describe();
       }
-      (void)difference;
     }
+    EXPECT_LE(skipped, samples / 10) << term->name() << ": too many samples with a kink in the stencil";
   }
   return worst;
 }
@@ -119,6 +125,61 @@ TEST(EnergyTerms, JacobiansMatchCentralDifferencesOnEverySharedHand) {
       }
     }
   }
+}
+
+// 100 configurations per hand near real shared objects (50 each around two objects), cached grid queries.
+TEST(EnergyTerms, JacobiansMatchCentralDifferencesNearSharedObjects) {
+  const std::filesystem::path objects = testing::shared_assets() / "objects";
+  ObjectOptions options;
+  options.recenter_at_center_of_mass = true;
+  const ObjectModel apple = ObjectModel::from_mesh_file(objects / "contactdb/apple/apple.stl", options);
+  const ObjectModel banana = ObjectModel::from_mesh_file(objects / "ycb/banana/banana.obj", options);
+  const ObjectModelField apple_field(apple, DistanceMode::kCached),
+      banana_field(banana, DistanceMode::kCached);
+  const std::vector<std::string> labels = {"allegro_left", "barrett", "shadow_right", "leap_right",
+                                           "inspire_right"};
+  for (const std::string& label : labels) {
+    for (const ObjectField* field :
+         {static_cast<const ObjectField*>(&apple_field), static_cast<const ObjectField*>(&banana_field)}) {
+      std::map<std::string, std::string> where;
+      for (const auto& [term, error] : worst_term_errors(hand(label), *field, 50, 23, &where)) {
+        EXPECT_LT(error, 1e-5) << label << " " << term << ": " << where[term];
+        std::cout << label << " near a shared object: " << term << " worst relative error " << error << "\n";
+      }
+    }
+  }
+}
+
+TEST(ObjectFields, CachedFieldDerivativesAreThoseOfItsInterpolant) {
+  ObjectOptions options;
+  const ObjectModel mug =
+      ObjectModel::from_mesh_file(testing::shared_assets() / "objects/contactdb/mug/mug.stl", options);
+  const ObjectModelField cached(mug, DistanceMode::kCached), exact(mug, DistanceMode::kExact);
+  Random random(4);
+  const SurfaceSamples surface = mug.sample_surface(100, random);
+  double worst_value = 0;
+  for (int k = 0; k < 100; ++k) {
+    // Near the surface, and a few well beyond the grid's padding.
+    const double reach = k % 10 == 0 ? 0.08 : 0.004;
+    const Eigen::Vector3d p = surface.points.row(k).transpose() + reach * random.unit_vector();
+    Eigen::Vector3d gradient;
+    Eigen::Matrix3d hessian;
+    const double value = cached.signed_distance(p, &gradient, &hessian);
+    if (reach < 0.01)
+      worst_value = std::max(worst_value, std::abs(value - exact.signed_distance(p, nullptr, nullptr)));
+    const auto f = [&](const Eigen::VectorXd& x) {
+      return Eigen::VectorXd::Constant(1, cached.signed_distance(x, nullptr, nullptr));
+    };
+    const auto g = [&](const Eigen::VectorXd& x) {
+      Eigen::Vector3d out;
+      cached.signed_distance(x, &out, nullptr);
+      return Eigen::VectorXd(out);
+    };
+    EXPECT_LT(check_derivatives(f, p, gradient.transpose(), 1e-9).worst_relative_error, 1e-5);
+    const DerivativeCheckResult second = check_derivatives(g, p, hessian, 1e-9, 1.0);
+    EXPECT_LT(second.worst_relative_error, 1e-4) << second.describe();
+  }
+  EXPECT_LT(worst_value, 0.002);  // the grid's error near the surface (docs/GEOMETRY.md has the table)
 }
 
 TEST(ObjectFields, GradientsAndHessiansMatchDifferences) {
@@ -194,8 +255,9 @@ TEST(PalmFrame, DemoHandApproachesAlongPlusX) {
               << shared.approach_P.transpose() << ", fingers " << shared.fingers_P.transpose() << "\n";
     EXPECT_NEAR(shared.approach_P.norm(), 1.0, 1e-12);
   }
-  // Barrett's fingers close over the top of its round base, along the base's +z.
-  EXPECT_GT(estimate_palm_frame(hand("barrett")).approach_P.z(), 0.9);
+  // Hands whose palm is a flat plate: the approach is its normal, on the side the fingers curl to.
+  EXPECT_GT(std::abs(estimate_palm_frame(hand("allegro_left")).approach_P.x()), 0.99);
+  EXPECT_GT(std::abs(estimate_palm_frame(hand("leap_right")).approach_P.z()), 0.99);
 }
 
 TEST(Ranking, SortsByEnergyWithNanLast) {

@@ -127,7 +127,7 @@ class TablePlaneTerm final : public EnergyTerm {
 /// palm centre to the fingertips' centroid with the joints flexed (0.25 lower + 0.75 upper), less its
 /// component along the fingers unless that is nearly all of it, snapped to
 /// the palm's normal (the thinnest principal axis of its surface points) when the palm is clearly flat
-/// and that normal is within 73 degrees of it. All in the palm link's frame P.
+/// and that normal is within 60 degrees of it. All in the palm link's frame P.
 struct PalmFrame {
   int link = -1;
   Eigen::Vector3d centre_P = Eigen::Vector3d::Zero();
