@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 
+#include "dexsynth/core/error.h"
 #include "winding_number_internal.h"
 
 namespace dexsynth {
@@ -189,6 +190,10 @@ void analyse_topology(const TriangleMesh& mesh, MeshReport& report) {
 
 TriangleMesh repair_mesh(const TriangleMesh& input, const RepairOptions& options, MeshReport& report) {
   report = MeshReport{};
+  require_input(input.vertices.allFinite(), "repair_mesh: a vertex is not finite (NaN or infinity)");
+  require_input(input.faces.size() == 0 ||
+                    (input.faces.minCoeff() >= 0 && input.faces.maxCoeff() < input.num_vertices()),
+                "repair_mesh: a face index is outside [0, " + std::to_string(input.num_vertices()) + ")");
   report.input_vertices = input.num_vertices();
   report.input_faces = input.num_faces();
 

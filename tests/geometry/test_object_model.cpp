@@ -25,7 +25,8 @@ std::vector<std::filesystem::path> shared_object_meshes() {
       if (!entry.is_directory()) continue;
       const std::string name = entry.path().filename().string();
       for (const char* extension : {".stl", ".obj"})
-        if (std::filesystem::exists(entry.path() / (name + extension))) meshes.push_back(entry.path() / (name + extension));
+        if (std::filesystem::exists(entry.path() / (name + extension)))
+          meshes.push_back(entry.path() / (name + extension));
     }
   }
   std::sort(meshes.begin(), meshes.end());
@@ -75,12 +76,14 @@ TEST_P(SharedObject, InsideOutsideAgreesWithRayParity) {
     const Eigen::Vector3d centroid = piece.vertices.colwise().mean();
     candidates.push_back(centroid);
     for (int k = 0; k < 4; ++k)
-      candidates.push_back(0.5 * (centroid + Eigen::Vector3d(piece.vertices.row(random.index(piece.vertices.rows())))));
+      candidates.push_back(
+          0.5 * (centroid + Eigen::Vector3d(piece.vertices.row(random.index(piece.vertices.rows())))));
   }
   // And uniform points in the bounding box.
   const Eigen::Vector3d lo = model.min_corner(), hi = model.max_corner();
   for (int i = 0; i < 60; ++i)
-    candidates.emplace_back(random.uniform(lo.x(), hi.x()), random.uniform(lo.y(), hi.y()), random.uniform(lo.z(), hi.z()));
+    candidates.emplace_back(random.uniform(lo.x(), hi.x()), random.uniform(lo.y(), hi.y()),
+                            random.uniform(lo.z(), hi.z()));
   int inside = 0, outside = 0, undecided = 0;
   for (const Eigen::Vector3d& p : candidates) {
     const double d = model.signed_distance(p);
@@ -91,9 +94,9 @@ TEST_P(SharedObject, InsideOutsideAgreesWithRayParity) {
       continue;
     }
     (oracle > 0 ? inside : outside)++;
-    EXPECT_EQ(d < 0, oracle > 0) << GetParam().string() << " at " << p.transpose() << ": distance " << d
-                                  << ", winding number " << winding_number(mesh, p) << " ("
-                                  << to_string(model.sign_rule()) << ")";
+    EXPECT_EQ(d<0, oracle> 0) << GetParam().string() << " at " << p.transpose() << ": distance " << d
+                              << ", winding number " << winding_number(mesh, p) << " ("
+                              << to_string(model.sign_rule()) << ")";
   }
   EXPECT_GT(inside, 0) << GetParam().string() << ": no point was known to be inside";
   EXPECT_LT(undecided, static_cast<int>(candidates.size()) / 4);
@@ -171,7 +174,8 @@ TEST(ObjectModel, OpenMeshSignNearItsHoles) {
 
 TEST(ObjectModel, CachedGridErrorNearTheSurface) {
   // Default resolution on two shared objects (the table for every object is in docs/GEOMETRY.md).
-  for (const char* relative : {"objects/contactdb/knife/knife.stl", "objects/contactdb/spheresmall/spheresmall.stl"}) {
+  for (const char* relative :
+       {"objects/contactdb/knife/knife.stl", "objects/contactdb/spheresmall/spheresmall.stl"}) {
     const ObjectModel model = ObjectModel::from_mesh_file(testing::shared_assets() / relative);
     const GridErrorStats stats = measure_grid_error(model, 3000, 0.005, 1);
     EXPECT_GT(stats.points, 2500);
@@ -258,16 +262,19 @@ TEST(ObjectModel, SamplingIsUniformOverArea) {
   // fractions (5 degrees of freedom; 30 is p < 2e-5 for a correct sampler).
   TriangleMesh box = ProceduralShape::box({0.3, 0.2, 0.1}).tessellate();
   std::vector<std::array<int, 3>> faces;
-  for (int f = 0; f < box.num_faces(); ++f) faces.push_back({box.faces(f, 0), box.faces(f, 1), box.faces(f, 2)});
+  for (int f = 0; f < box.num_faces(); ++f)
+    faces.push_back({box.faces(f, 0), box.faces(f, 1), box.faces(f, 2)});
   for (int round = 0; round < 6; ++round) {  // split every top-face (z = +0.05) triangle at its centroid
     std::vector<std::array<int, 3>> next;
     for (const auto& face : faces) {
-      const bool top = box.vertices(face[0], 2) > 0 && box.vertices(face[1], 2) > 0 && box.vertices(face[2], 2) > 0;
+      const bool top =
+          box.vertices(face[0], 2) > 0 && box.vertices(face[1], 2) > 0 && box.vertices(face[2], 2) > 0;
       if (!top) {
         next.push_back(face);
         continue;
       }
-      const Eigen::RowVector3d c = (box.vertices.row(face[0]) + box.vertices.row(face[1]) + box.vertices.row(face[2])) / 3.0;
+      const Eigen::RowVector3d c =
+          (box.vertices.row(face[0]) + box.vertices.row(face[1]) + box.vertices.row(face[2])) / 3.0;
       box.vertices.conservativeResize(box.vertices.rows() + 1, 3);
       box.vertices.row(box.vertices.rows() - 1) = c;
       const int m = static_cast<int>(box.vertices.rows()) - 1;
@@ -278,7 +285,8 @@ TEST(ObjectModel, SamplingIsUniformOverArea) {
     faces = next;
   }
   box.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
-  for (size_t f = 0; f < faces.size(); ++f) box.faces.row(static_cast<Eigen::Index>(f)) << faces[f][0], faces[f][1], faces[f][2];
+  for (size_t f = 0; f < faces.size(); ++f)
+    box.faces.row(static_cast<Eigen::Index>(f)) << faces[f][0], faces[f][1], faces[f][2];
   ObjectOptions options;
   options.build_grid = false;
   const ObjectModel model = ObjectModel::from_mesh(box, "split box", options);
@@ -310,7 +318,8 @@ TEST(ObjectModel, SamplingIsUniformOverArea) {
 TEST(ObjectModel, PartialViewAndFarthestPointSubset) {
   ObjectOptions options;
   options.build_grid = false;
-  const ObjectModel model = ObjectModel::procedural(ProceduralShape::ellipsoid({0.05, 0.03, 0.02}), 48, options);
+  const ObjectModel model =
+      ObjectModel::procedural(ProceduralShape::ellipsoid({0.05, 0.03, 0.02}), 48, options);
   Random random(6);
   const SurfaceSamples cloud = model.sample_surface(1024, random);
   Random view_random(99);
@@ -322,7 +331,8 @@ TEST(ObjectModel, PartialViewAndFarthestPointSubset) {
   for (Eigen::Index i = 0; i < view.points.rows(); ++i)
     lowest_kept = std::min(lowest_kept, (view.points.row(i) - centroid).dot(r.transpose()));
   int above = 0;
-  for (Eigen::Index i = 0; i < cloud.points.rows(); ++i) above += (cloud.points.row(i) - centroid).dot(r.transpose()) >= lowest_kept;
+  for (Eigen::Index i = 0; i < cloud.points.rows(); ++i)
+    above += (cloud.points.row(i) - centroid).dot(r.transpose()) >= lowest_kept;
   EXPECT_EQ(above, 512);  // the kept half is exactly the half with the largest r . d
   Random view_again(99);
   EXPECT_EQ(partial_view(cloud, view_again).points, view.points);
@@ -332,7 +342,8 @@ TEST(ObjectModel, PartialViewAndFarthestPointSubset) {
   ASSERT_EQ(subset.points.rows(), 64);
   double closest_pair = INFINITY;
   for (int i = 0; i < 64; ++i)
-    for (int j = i + 1; j < 64; ++j) closest_pair = std::min(closest_pair, (subset.points.row(i) - subset.points.row(j)).norm());
+    for (int j = i + 1; j < 64; ++j)
+      closest_pair = std::min(closest_pair, (subset.points.row(i) - subset.points.row(j)).norm());
   EXPECT_GT(closest_pair, 0.005);  // spread out, unlike 64 random points on this 10 cm ellipsoid
 }
 
@@ -379,8 +390,8 @@ TEST(ObjectModel, RecentringAtTheCentreOfMass) {
   ObjectOptions scaled;
   scaled.build_grid = false;
   scaled.scale.setConstant(2.0);
-  EXPECT_NEAR(ObjectModel::from_mesh_file(path, scaled).mass_properties().volume, 8 * original.mass_properties().volume,
-              1e-12);
+  EXPECT_NEAR(ObjectModel::from_mesh_file(path, scaled).mass_properties().volume,
+              8 * original.mass_properties().volume, 1e-12);
 }
 
 }  // namespace

@@ -28,7 +28,8 @@ std::vector<ProceduralShape> exact_shapes() {
 
 Eigen::Vector3d random_point(const ProceduralShape& shape, Random& random, double margin) {
   const Eigen::Vector3d h = shape.half_bounds() + Eigen::Vector3d::Constant(margin);
-  return Eigen::Vector3d(random.uniform(-h.x(), h.x()), random.uniform(-h.y(), h.y()), random.uniform(-h.z(), h.z()));
+  return Eigen::Vector3d(random.uniform(-h.x(), h.x()), random.uniform(-h.y(), h.y()),
+                         random.uniform(-h.z(), h.z()));
 }
 
 TEST(Procedural, AnalyticGradientMatchesFiniteDifferencesAndIsUnit) {
@@ -44,8 +45,8 @@ TEST(Procedural, AnalyticGradientMatchesFiniteDifferencesAndIsUnit) {
         return Eigen::VectorXd::Constant(1, shape.signed_distance(Eigen::Vector3d(x)));
       };
       const DerivativeCheckResult check = check_derivatives(value, p, gradient.transpose(), 1e-7);
-      EXPECT_LT(check.worst_relative_error, 1e-5) << shape.describe() << " at " << p.transpose() << ": "
-                                                   << check.describe();
+      EXPECT_LT(check.worst_relative_error, 1e-5)
+          << shape.describe() << " at " << p.transpose() << ": " << check.describe();
       if (shape.distance_is_exact()) EXPECT_NEAR(gradient.norm(), 1.0, 1e-9) << shape.describe();
     }
   }
@@ -66,7 +67,8 @@ TEST(Procedural, EllipsoidClosestPointIsOnTheSurfaceAndNormal) {
     // No surface point is closer (dense check on a fine tessellation, whose vertices lie on the surface).
     static const TriangleMesh fine = shape.tessellate(256);
     double nearest = INFINITY;
-    for (int v = 0; v < fine.num_vertices(); ++v) nearest = std::min(nearest, (fine.vertices.row(v).transpose() - p).norm());
+    for (int v = 0; v < fine.num_vertices(); ++v)
+      nearest = std::min(nearest, (fine.vertices.row(v).transpose() - p).norm());
     EXPECT_LE(std::abs(d), nearest + 1e-12);
     EXPECT_GE(std::abs(d), nearest - 1e-3);  // the fine mesh's vertex spacing (1.2 mm) bounds the gap
   }
@@ -78,7 +80,8 @@ TEST(Procedural, TessellatedSignedDistanceWithinTessellationBound) {
   options.build_grid = false;
   for (const ProceduralShape& shape : exact_shapes()) {
     const ObjectModel model = ObjectModel::procedural(shape, kSegments, options);
-    ASSERT_EQ(model.sign_rule(), SignRule::kPseudoNormal) << shape.describe() << ": " << model.sign_rule_reason();
+    ASSERT_EQ(model.sign_rule(), SignRule::kPseudoNormal)
+        << shape.describe() << ": " << model.sign_rule_reason();
     const double bound = *shape.tessellation_bound(kSegments);
     const bool convex = shape.type != ProceduralType::kTorus;
     Random random(5);
@@ -94,7 +97,8 @@ TEST(Procedural, TessellatedSignedDistanceWithinTessellationBound) {
         do p = random_point(shape, random, 0.0);
         while (shape.signed_distance(p) > 0);
       } else {
-        p = near.points.row(i / 3).transpose() + random.uniform(-0.002, 0.002) * near.normals.row(i / 3).transpose();
+        p = near.points.row(i / 3).transpose() +
+            random.uniform(-0.002, 0.002) * near.normals.row(i / 3).transpose();
       }
       const double exact = shape.signed_distance(p), mesh = model.signed_distance(p);
       (exact < 0 ? inside : outside)++;
@@ -126,8 +130,8 @@ TEST(Procedural, MeshGradientMatchesFiniteDifferences) {
       };
       const DerivativeCheckResult check = check_derivatives(value, p, gradient.transpose(), 1e-7);
       // The mesh distance is smooth except on its medial set, which random points avoid almost surely.
-      EXPECT_LT(check.worst_relative_error, 1e-4) << shape.describe() << " at " << p.transpose() << ": "
-                                                   << check.describe();
+      EXPECT_LT(check.worst_relative_error, 1e-4)
+          << shape.describe() << " at " << p.transpose() << ": " << check.describe();
       ++checked;
     }
     EXPECT_GT(checked, 150);
@@ -162,8 +166,9 @@ TEST(Procedural, MassPropertiesOfMeshesMatchClosedForms) {
   EXPECT_NEAR(box_exact.inertia(500)(0, 0), m / 12 * (0.06 * 0.06 + 0.04 * 0.04), 1e-15);
 
   for (const ProceduralShape& shape :
-       {ProceduralShape::sphere(0.05), ProceduralShape::cylinder(0.03, 0.12), ProceduralShape::capsule(0.02, 0.05),
-        ProceduralShape::ellipsoid({0.05, 0.03, 0.02}), ProceduralShape::torus(0.05, 0.015)}) {
+       {ProceduralShape::sphere(0.05), ProceduralShape::cylinder(0.03, 0.12),
+        ProceduralShape::capsule(0.02, 0.05), ProceduralShape::ellipsoid({0.05, 0.03, 0.02}),
+        ProceduralShape::torus(0.05, 0.015)}) {
     const MassProperties mesh = mesh_mass_properties(shape.tessellate(256));
     const MassProperties exact = *shape.mass_properties();
     const double tolerance = 3.0 * std::pow(kPi / 256, 2) * 2;  // relative, second order in the segment angle
@@ -174,7 +179,8 @@ TEST(Procedural, MassPropertiesOfMeshesMatchClosedForms) {
     EXPECT_LT((mesh.unit_inertia - Eigen::Matrix3d(mesh.unit_inertia.diagonal().asDiagonal())).norm(),
               1e-9 * exact.unit_inertia.norm());
   }
-  // Closed forms checked by hand: sphere I = 2/5 m r^2, cylinder I_zz = m r^2 / 2, I_xx = m (3 r^2 + L^2) / 12.
+  // Closed forms checked by hand: sphere I = 2/5 m r^2, cylinder I_zz = m r^2 / 2, I_xx = m (3 r^2 + L^2)
+  // / 12.
   const MassProperties sphere = *ProceduralShape::sphere(0.05).mass_properties();
   EXPECT_NEAR(sphere.mass(500), 500 * 4.0 / 3.0 * kPi * std::pow(0.05, 3), 1e-15);
   EXPECT_NEAR(sphere.inertia(500)(1, 1), 0.4 * sphere.mass(500) * 0.05 * 0.05, 1e-15);

@@ -53,8 +53,8 @@ struct MeshReport {
 /// Welds vertices, drops degenerate and duplicate faces and unused vertices, orients faces consistently
 /// across manifold edges and each closed component outwards (positive volume) unless it lies inside
 /// another component (a cavity keeps its winding), and fills `report` (self_intersections is left at -1;
-/// the ObjectModel checks that). Never throws on a non-empty mesh; the result may be empty when every face
-/// was degenerate.
+/// the ObjectModel checks that). Throws InputError for non-finite vertices or face indices out of range; the
+/// result may be empty when every face was degenerate.
 TriangleMesh repair_mesh(const TriangleMesh& mesh, const RepairOptions& options, MeshReport& report);
 
 /// Counts boundary and non-manifold edges, non-manifold vertices and components of `mesh` without changing
