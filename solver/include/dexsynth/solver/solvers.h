@@ -45,7 +45,7 @@ IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd&
 
 struct NloptOptions {
   std::string algorithm =
-      "LD_LBFGS";  ///< any NLopt name: LD_LBFGS, LD_SLSQP, LD_MMA, LN_BOBYQA, LN_COBYLA...
+      "LD_SLSQP";  ///< any NLopt name: LD_LBFGS, LD_SLSQP, LD_MMA, LN_BOBYQA, LN_COBYLA...
   int max_evaluations = 1000;
   double relative_x_tolerance = 1e-6;
   double relative_f_tolerance = 1e-10;

@@ -59,7 +59,7 @@ enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
 struct SynthesisOptions {
   int num_grasps = 16;
   std::uint64_t seed = 0;
-  RefinementSolver solver = RefinementSolver::kIpopt;
+  RefinementSolver solver = RefinementSolver::kNlopt;  ///< SLSQP by default: see docs/BENCHMARKS.md
   EnergyWeights weights;
   int candidates_per_finger = 24;
   InitializerOptions initializer;

@@ -1,0 +1,2 @@
+add_executable(synthesis_bench synthesis_bench.cpp)
+target_link_libraries(synthesis_bench PRIVATE dexsynth_bench_support dexsynth::solver)

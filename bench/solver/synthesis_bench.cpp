@@ -1,0 +1,99 @@
+// Grasp synthesis throughput and quality per refinement solver, on real hands and a real object, one
+// thread. Counters: grasps per second, median energy, median max contact distance and penetration (mm).
+
+#include <algorithm>
+#include <map>
+#include <memory>
+
+#include <benchmark/benchmark.h>
+
+#include "bench_support.h"
+#include "dexsynth/energies/object_model_field.h"
+#include "dexsynth/geometry/object_model.h"
+#include "dexsynth/solver/synthesis.h"
+
+namespace dexsynth::bench {
+namespace {
+
+struct Scene {
+  HandModel hand;
+  ObjectModel object;
+  std::unique_ptr<ObjectModelField> field;
+  SurfaceSamples surface;
+};
+
+const Scene& scene(const std::string& hand_path) {
+  static std::map<std::string, std::unique_ptr<Scene>> cache;
+  auto& entry = cache[hand_path];
+  if (!entry) {
+    const auto assets = shared_assets();
+    entry = std::unique_ptr<Scene>(
+        new Scene{HandModel::from_urdf(assets / "hands" / hand_path),
+                  ObjectModel::from_mesh_file(assets / "objects/contactdb/apple/apple.stl"),
+                  nullptr,
+                  {}});
+    entry->field = std::make_unique<ObjectModelField>(entry->object, DistanceMode::kCached);
+    Random random(1);
+    entry->surface = entry->object.sample_surface(4096, random);
+  }
+  return *entry;
+}
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values.empty() ? 0.0 : values[values.size() / 2];
+}
+
+void run(benchmark::State& state, const std::string& hand_path, RefinementSolver solver,
+         const std::string& algorithm, int explore_steps) {
+  const Scene& s = scene(hand_path);
+  SynthesisOptions options;
+  options.num_grasps = 16;
+  options.threads = 1;
+  options.solver = solver;
+  options.nlopt.algorithm = algorithm;
+  options.explorer.steps = explore_steps;
+  std::vector<double> energy, distance, penetration;
+  std::uint64_t seed = 0;
+  for (auto _ : state) {
+    options.seed = seed++;
+    const SynthesisResult result = synthesize(s.hand, SynthesisObject{*s.field, s.surface}, options);
+    for (const GraspResult& grasp : result.grasps) {
+      energy.push_back(grasp.energy);
+      distance.push_back(1000 * grasp.max_contact_distance);
+      penetration.push_back(1000 * grasp.max_penetration);
+    }
+  }
+  state.counters["grasps_per_s"] = benchmark::Counter(16.0 * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["median_energy"] = median(energy);
+  state.counters["median_contact_mm"] = median(distance);
+  state.counters["median_penetration_mm"] = median(penetration);
+}
+
+const char* kAllegro = "allegro_hand/allegro_hand_left.urdf";
+
+BENCHMARK_CAPTURE(run, allegro_slsqp, kAllegro, RefinementSolver::kNlopt, "LD_SLSQP", 200)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, allegro_lbfgs, kAllegro, RefinementSolver::kNlopt, "LD_LBFGS", 200)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, allegro_ipopt, kAllegro, RefinementSolver::kIpopt, "", 200)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, allegro_explore_only_200, kAllegro, RefinementSolver::kExploreOnly, "", 200)
+    ->Unit(benchmark::kMillisecond);
+// The DexGraspNet-style baseline: annealing alone, run ten times longer.
+BENCHMARK_CAPTURE(run, allegro_explore_only_2000, kAllegro, RefinementSolver::kExploreOnly, "", 2000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, barrett_slsqp, "barrett_hand/bhand_model.urdf", RefinementSolver::kNlopt, "LD_SLSQP",
+                  200)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, shadow_slsqp, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kNlopt,
+                  "LD_SLSQP", 200)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, leap_slsqp, "leap_hand/leap_hand_right.urdf", RefinementSolver::kNlopt, "LD_SLSQP",
+                  200)
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace dexsynth::bench
+
+BENCHMARK_MAIN();
