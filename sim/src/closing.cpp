@@ -20,8 +20,7 @@ Eigen::VectorXd close_until_contact(const SimScene& scene, const Eigen::VectorXd
   // Which independent coordinates move each MuJoCo body.
   std::vector<std::vector<int>> movers(m->nbody);
   for (int b = 0; b < m->nbody; ++b) {
-    const char* name = mj_id2name(m, mjOBJ_BODY, b);
-    const int link = name ? hand.find_link(name) : -1;
+    const int link = scene.link_of_body(b);
     if (link < 0) continue;
     for (int joint_link : hand.supporting_joint_links(link)) {
       const Joint& joint = hand.link(joint_link).joint;

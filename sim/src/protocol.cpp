@@ -27,6 +27,13 @@ Protocol Protocol::paper() {
   // inertia the implicit damping has (as PhysX's implicit drives do); the closing dynamics barely change
   // (dominant time constant damping / stiffness = 0.2 s either way).
   p.armature = p.timestep * p.finger_damping;
+  // MuJoCo's soft friction creeps under the large squeezing forces kp 1000 produces (a held sphere
+  // slides out of a closed Allegro hand within a second); PhysX's friction does not. Two noslip
+  // iterations remove the creep, as DexGraspBench does.
+  p.noslip_iterations = 2;
+  // The paper's Isaac Gym actors were created without a collision filter argument, which leaves the
+  // hand's self-collisions off; it is also 3x cheaper here. The strict protocol keeps them.
+  p.hand_self_collision = false;
   return p;
 }
 

@@ -12,6 +12,7 @@
 
 #include <mujoco/mujoco.h>
 #include <tinyxml2.h>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
@@ -87,6 +88,13 @@ std::string vertex_list(const Points3& vertices, const Eigen::Isometry3d& X = Ei
   return out;
 }
 
+// MuJoCo's names for hand bodies: the link name, except where it clashes with MuJoCo's own world body
+// or dexsynth's bodies (ShadowHand's URDF root is called "world").
+std::string body_name(const std::string& link) {
+  if (link == "world" || link == kObjectBody || link == kHandTarget) return "dexsynth_hand_" + link;
+  return link;
+}
+
 struct UrdfInertial {
   double mass = 0.0;
   Eigen::Vector3d p_LCm = Eigen::Vector3d::Zero();
@@ -133,6 +141,10 @@ std::map<std::string, UrdfInertial> read_urdf_inertials(const std::filesystem::p
       I(1, 2) = I(2, 1) = inertia->DoubleAttribute("iyz", 0.0);
     }
     value.I_L = R * I * R.transpose();
+    // Some URDFs give zero or negative principal moments (ShadowHand's tip links): MuJoCo refuses those.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(value.I_L);
+    const Eigen::Vector3d moments = eigen.eigenvalues().cwiseMax(1e-10);
+    value.I_L = eigen.eigenvectors() * moments.asDiagonal() * eigen.eigenvectors().transpose();
     if (value.mass > 0.0 && std::isfinite(value.mass)) inertials[name] = value;
   }
   return inertials;
@@ -185,7 +197,8 @@ std::string generate_mjcf(const XmlInput& in) {
       << p.integrator << "\" cone=\"" << p.cone << "\" impratio=\"" << num(p.impratio)
       << "\" noslip_iterations=\"" << p.noslip_iterations << "\" iterations=\"" << p.solver_iterations
       << "\" tolerance=\"" << num(p.tolerance) << "\"/>\n";
-  xml << "<size nconmax=\"300\" njmax=\"1200\"/>\n";
+  // Buffers: njmax sets the (dense) solver stack; overflowing either is recorded as a failed grasp.
+  xml << "<size nconmax=\"200\" njmax=\"600\"/>\n";
   const std::string friction =
       num(p.friction) + " " + num(p.torsional_friction) + " " + num(p.rolling_friction);
   const std::string contact_bits =
@@ -242,7 +255,7 @@ std::string generate_mjcf(const XmlInput& in) {
     const Link& link = hand.link(l);
     if (link.is_virtual && l != hand.base_link()) return;  // virtual tips: no geometry, nothing to simulate
     const bool base = l == hand.base_link();
-    xml << "<body name=\"" << xml_escape(link.name) << "\"";
+    xml << "<body name=\"" << xml_escape(body_name(link.name)) << "\"";
     if (!base)
       xml << " pos=\"" << vec(link.joint.X_PJ.translation()) << "\" quat=\"" << quat(link.joint.X_PJ.linear())
           << "\"";
@@ -381,6 +394,8 @@ SimScene& SimScene::operator=(SimScene&& other) noexcept {
   object_dof_ = other.object_dof_;
   mocap_ = other.mocap_;
   geom_role_ = std::move(other.geom_role_);
+  body_of_link_ = std::move(other.body_of_link_);
+  link_of_body_ = std::move(other.link_of_body_);
   excluded_pairs_ = std::move(other.excluded_pairs_);
   return *this;
 }
@@ -456,6 +471,13 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
   scene.object_dof_ = m->jnt_dofadr[free_joint];
   if (protocol.base_hold == BaseHold::kWeld)
     scene.mocap_ = m->body_mocapid[mj_name2id(m, mjOBJ_BODY, kHandTarget)];
+  scene.body_of_link_.assign(hand.num_links(), -1);
+  scene.link_of_body_.assign(m->nbody, -1);
+  for (int l = 0; l < hand.num_links(); ++l) {
+    const int body = mj_name2id(m, mjOBJ_BODY, body_name(hand.link(l).name).c_str());
+    scene.body_of_link_[l] = body;
+    if (body >= 0) scene.link_of_body_[body] = l;
+  }
   for (int i = 0; i < hand.num_full(); ++i) {
     const std::string& name = hand.link(hand.full_joint_link(i)).joint.name;
     const int joint = mj_name2id(m, mjOBJ_JOINT, name.c_str());

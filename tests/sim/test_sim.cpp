@@ -138,7 +138,7 @@ TEST_F(DemoHandSim, SceneKinematicsMatchDexsynthFk) {
     for (int i = 0; i < q_full.size(); ++i) d->qpos[scene.qpos_address(i)] = q_full[i];
     mj_kinematics(m, d);
     for (int link = 0; link < hand_->num_links(); ++link) {
-      const int body = mj_name2id(m, mjOBJ_BODY, hand_->link(link).name.c_str());
+      const int body = scene.body_of_link(link);
       if (body < 0) continue;
       const Eigen::Vector3d p(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]);
       const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R(d->xmat + 9 * body);

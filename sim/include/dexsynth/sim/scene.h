@@ -59,6 +59,9 @@ class SimScene {
   int object_qpos() const { return object_qpos_; }  ///< 7 values: position, quaternion w x y z
   int object_dof() const { return object_dof_; }    ///< 6 values
   int hand_target_mocap() const { return mocap_; }  ///< mocap index of the weld target, -1 if none
+  /// MuJoCo body of a hand link (-1 for the virtual links), and the link of a body (-1 for others).
+  int body_of_link(int link) const { return body_of_link_[link]; }
+  int link_of_body(int body) const { return link_of_body_[body]; }
   bool is_hand_geom(int geom) const { return geom_role_[geom] == 1; }
   bool is_object_geom(int geom) const { return geom_role_[geom] == 2; }
   /// Hand body pairs whose contacts were switched off (touching at rest), as link names.
@@ -74,7 +77,8 @@ class SimScene {
   std::string mjcf_;
   std::vector<int> qpos_of_full_, dof_of_full_, actuator_of_full_;
   int object_body_ = -1, object_qpos_ = -1, object_dof_ = -1, mocap_ = -1;
-  std::vector<int> geom_role_;  // 0 other, 1 hand, 2 object
+  std::vector<int> geom_role_;
+  std::vector<int> body_of_link_, link_of_body_;  // 0 other, 1 hand, 2 object
   std::vector<std::pair<std::string, std::string>> excluded_pairs_;
 };
 

@@ -1,0 +1,28 @@
+#pragma once
+// The validation results file: the input grasps, one entry per grasp of every GraspResult field, and
+// the protocol's constants.
+//
+// Datasets (n grasps, F = num_full, D = number of force directions, K = num_independent):
+//   q (n x F, float64), success (n, uint8), filter_success (n, uint8), failure (n, string),
+//   displacement (n x D, m), rotation (n x D, rad; NaN where not run), final_distance (n, m),
+//   grasp_penetration, initial_penetration (n, m), penetration_flagged (n, uint8),
+//   contacts_after_closing, links_in_contact (n, int32), diverged (n, uint8), warnings (n, string,
+//   "; "-joined), q_final (n x F, base in the object's final frame), q_outer, q_inner (n x F),
+//   closing_direction (n x K, int32: +1, -1, 0).
+// Root attributes: joint_names, hand, object, protocol (JSON of every constant), protocol_name,
+// object_mass, object_volume, simulator, dexsynth_version.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "dexsynth/sim/grasp_file.h"
+#include "dexsynth/sim/validator.h"
+
+namespace dexsynth {
+
+void write_validation_results(const std::filesystem::path& path, const GraspSet& grasps,
+                              const std::vector<GraspResult>& results, const SimScene& scene,
+                              const std::string& version = "");
+
+}  // namespace dexsynth
