@@ -171,8 +171,11 @@ ObjectModel ObjectModel::build(std::vector<TriangleMesh> pieces, const std::stri
         data->pieces.pieces.push_back(
             closed_hull(piece.vertices, "convex piece file '" + file.string() + "'"));
       }
-      data->pieces.origin += (data->pieces.origin.empty() ? "" : ", ") + file.string();
     }
+    data->pieces.origin = piece_files.size() == 1
+                              ? piece_files.front().string()
+                              : (piece_files.front().parent_path() / "contact*.stl").string() + " (" +
+                                    std::to_string(piece_files.size()) + " files)";
   } else {
     data->pieces.source = ConvexPieceSource::kConvexHull;
     data->pieces.pieces.push_back(closed_hull(data->mesh.vertices, what));
