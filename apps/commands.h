@@ -9,5 +9,6 @@ namespace dexsynth::cli {
 void add_hand_commands(CLI::App& app);
 void add_object_commands(CLI::App& app);  ///< `dexsynth object info|sdf|grid-error`
 void add_sim_commands(CLI::App& app);  ///< `dexsynth validate|render|heuristic-grasps`
+void add_generate_command(CLI::App& app);  ///< `dexsynth generate`
 
 }  // namespace dexsynth::cli

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   dexsynth::cli::add_hand_commands(app);
   dexsynth::cli::add_object_commands(app);
+  dexsynth::cli::add_generate_command(app);
   dexsynth::cli::add_sim_commands(app);
   try {
     app.parse(argc, argv);
