@@ -170,7 +170,11 @@ void write_grasp_file(const std::filesystem::path& path, const GraspSet& grasps)
 
 Hdf5Writer::Hdf5Writer(const std::filesystem::path& path) : path_(path.string()) {
   silence_hdf5();
-  file_ = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  // No modification times in the root group's header either (same results, same bytes).
+  const hid_t properties = H5Pcreate(H5P_FILE_CREATE);
+  H5Pset_obj_track_times(properties, false);
+  file_ = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, properties, H5P_DEFAULT);
+  H5Pclose(properties);
   require_input(file_ >= 0, "cannot create HDF5 file '" + path_ + "'");
 }
 
