@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages dexsynth needs. Idempotent; run as root (or with sudo) on Debian 12.
-# Usage: scripts/install-deps.sh [--optional]   (--optional adds MPI and OSMesa rendering)
+# Usage: scripts/install-deps.sh [--optional]   (--optional adds MPI and plotting; OSMesa + libpng are
+# required because `dexsynth render` is built by default when they are found)
 set -euo pipefail
 
 packages=(
@@ -8,13 +9,14 @@ packages=(
   libeigen3-dev liburdfdom-dev libtinyxml2-dev libconsole-bridge-dev libassimp-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev
   libmujoco-dev libqhull-dev
+  libosmesa6-dev libpng-dev
   libcgal-dev libgmp-dev libmpfr-dev libfcl-dev libccd-dev
   coinor-libipopt-dev libnlopt-cxx-dev libhdf5-dev
   pybind11-dev python3-dev python3-numpy python3-h5py
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 if [[ "${1:-}" == "--optional" ]]; then
-  packages+=(libopenmpi-dev openmpi-bin libosmesa6-dev python3-matplotlib)
+  packages+=(libopenmpi-dev openmpi-bin python3-matplotlib)
 fi
 
 missing=()
