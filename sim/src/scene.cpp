@@ -155,7 +155,7 @@ struct XmlInput {
   const SimObject* object;
   const Protocol* protocol;
   const SceneOptions* options;
-  MassProperties mass;
+  SimMassProperties mass;
   std::map<std::string, UrdfInertial> inertials;
   std::vector<std::pair<std::string, std::string>> excluded;
 };
@@ -301,7 +301,7 @@ std::string generate_mjcf(const XmlInput& in) {
 
   // The object: a free body at O = world.
   {
-    const MassProperties& m = in.mass;
+    const SimMassProperties& m = in.mass;
     const Eigen::Matrix3d& I = m.I_Cm;
     xml << "<body name=\"" << kObjectBody << "\">\n<freejoint name=\"" << kObjectBody << "_free\"/>\n";
     xml << "<inertial pos=\"" << vec(m.p_OCm) << "\" mass=\"" << num(m.mass) << "\" fullinertia=\""

@@ -1,5 +1,7 @@
 #include "dexsynth/sim/sim_object.h"
 
+#include "dexsynth/geometry/object_model.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -30,7 +32,7 @@ double piece_volume(const TriangleMesh& mesh, const Eigen::Vector3d& origin) {
 
 }  // namespace
 
-MassProperties compute_mass_properties(const std::vector<TriangleMesh>& pieces, double density,
+SimMassProperties compute_mass_properties(const std::vector<TriangleMesh>& pieces, double density,
                                        std::optional<double> mass) {
   require_input(!pieces.empty(), "object: no convex pieces");
   // Integrate about a point inside the bounds, so that far-off objects keep their precision.
@@ -63,7 +65,7 @@ MassProperties compute_mass_properties(const std::vector<TriangleMesh>& pieces, 
   require_input(volume > 0.0 && std::isfinite(volume), "object: the convex pieces enclose no volume (" +
                                                            std::to_string(volume) +
                                                            " m^3); pieces must be closed meshes");
-  MassProperties props;
+  SimMassProperties props;
   props.volume = volume;
   if (mass) {
     require_input(*mass > 0.0 && std::isfinite(*mass), "object: mass override must be positive");
@@ -81,15 +83,29 @@ MassProperties compute_mass_properties(const std::vector<TriangleMesh>& pieces, 
   return props;
 }
 
-MassProperties compute_mass_properties(const SimObject& object) {
+SimMassProperties compute_mass_properties(const SimObject& object) {
   return compute_mass_properties(object.convex_pieces, object.density, object.mass_override);
 }
 
-SimObject load_sim_object(const std::filesystem::path& path, double density) {
+SimObject sim_object_from_model(const ObjectModel& model, double density) {
+  SimObject object;
+  object.name = model.name();
+  object.density = density;
+  object.convex_pieces = model.convex_pieces().pieces;
+  return object;
+}
+
+SimObject load_sim_object(const std::string& spec, double density) {
   namespace fs = std::filesystem;
+  const fs::path path(spec);
+  ObjectOptions options;
+  options.build_grid = false;
+  if (!fs::exists(path) && spec.find(':') != std::string::npos)
+    return sim_object_from_model(ObjectModel::procedural(ProceduralShape::parse(spec), 64, options), density);
+  require_input(fs::exists(path), "object '" + path.string() + "': no such file or folder");
+  if (fs::is_regular_file(path)) return sim_object_from_model(ObjectModel::from_mesh_file(path, options), density);
   SimObject object;
   object.density = density;
-  require_input(fs::exists(path), "object '" + path.string() + "': no such file or folder");
   fs::path folder = path;
   if (fs::is_directory(path) && fs::is_directory(path / "collision")) folder = path / "collision";
   object.name = (fs::is_directory(path) ? path.filename() : path.stem()).string();
@@ -103,8 +119,6 @@ SimObject load_sim_object(const std::filesystem::path& path, double density) {
                   "object folder '" + folder.string() + "': no mesh files (.stl, .obj, .ply)");
     for (const fs::path& file : files)
       for (TriangleMesh& piece : load_mesh_pieces(file)) object.convex_pieces.push_back(std::move(piece));
-  } else {
-    object.convex_pieces = load_mesh_pieces(path);
   }
   return object;
 }

@@ -38,7 +38,7 @@ TEST(MassProperties, BoxMatchesClosedForm) {
   SimObject box = testing::box_object(size);
   for (int i = 0; i < box.convex_pieces[0].num_vertices(); ++i)
     box.convex_pieces[0].vertices.row(i) += Eigen::RowVector3d(0.3, -0.2, 0.1);
-  const MassProperties props = compute_mass_properties(box.convex_pieces, 500.0);
+  const SimMassProperties props = compute_mass_properties(box.convex_pieces, 500.0);
   const double volume = size.prod(), mass = 500.0 * volume;
   EXPECT_NEAR(props.volume, volume, 1e-15);
   EXPECT_NEAR(props.mass, mass, 1e-12);
@@ -48,7 +48,7 @@ TEST(MassProperties, BoxMatchesClosedForm) {
                                  mass / 12 * (s2.x() + s2.y()));
   EXPECT_NEAR((props.I_Cm - Eigen::Matrix3d(diagonal.asDiagonal())).norm(), 0.0, 1e-12 * diagonal.norm());
 
-  const MassProperties heavy = compute_mass_properties(box.convex_pieces, 500.0, 0.1);
+  const SimMassProperties heavy = compute_mass_properties(box.convex_pieces, 500.0, 0.1);
   EXPECT_DOUBLE_EQ(heavy.mass, 0.1);
   EXPECT_NEAR(heavy.I_Cm(0, 0), 0.1 / 12 * (s2.y() + s2.z()), 1e-14);
 
@@ -61,7 +61,7 @@ TEST(MassProperties, BoxMatchesClosedForm) {
 
 TEST(MassProperties, CylinderApproachesClosedForm) {
   const SimObject cylinder = testing::cylinder_object_along_y(0.03, 0.1);
-  const MassProperties props = compute_mass_properties(cylinder.convex_pieces, 1000.0);
+  const SimMassProperties props = compute_mass_properties(cylinder.convex_pieces, 1000.0);
   const double volume = std::numbers::pi * 0.03 * 0.03 * 0.1;
   EXPECT_NEAR(props.volume / volume, 1.0, 0.005);  // 64-gon inscribed in the circle
   EXPECT_NEAR(props.I_Cm(1, 1) / (0.5 * props.mass * 0.03 * 0.03), 1.0, 0.01);

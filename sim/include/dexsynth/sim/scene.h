@@ -46,7 +46,7 @@ class SimScene {
   const mjModel_* model() const { return model_; }
   const HandModel& hand() const { return *hand_; }
   const Protocol& protocol() const { return protocol_; }
-  const MassProperties& object_mass() const { return object_mass_; }
+  const SimMassProperties& object_mass() const { return object_mass_; }
   const std::string& object_name() const { return object_name_; }
   /// The generated MJCF (mesh vertices inline), for inspection.
   const std::string& mjcf() const { return mjcf_; }
@@ -72,7 +72,7 @@ class SimScene {
   mjModel_* model_ = nullptr;
   const HandModel* hand_ = nullptr;
   Protocol protocol_;
-  MassProperties object_mass_;
+  SimMassProperties object_mass_;
   std::string object_name_;
   std::string mjcf_;
   std::vector<int> qpos_of_full_, dof_of_full_, actuator_of_full_;

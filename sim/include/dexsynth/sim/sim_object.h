@@ -23,7 +23,7 @@ struct SimObject {
 };
 
 /// Mass properties of a solid, about its centre of mass, in the object frame.
-struct MassProperties {
+struct SimMassProperties {
   double volume = 0.0;                              ///< m^3 (sum over pieces)
   double mass = 0.0;                                ///< kg
   Eigen::Vector3d p_OCm = Eigen::Vector3d::Zero();  ///< centre of mass in O
@@ -34,15 +34,21 @@ struct MassProperties {
 /// over each piece's triangles; overlaps between pieces are counted twice). The mass is density x volume
 /// unless `mass` is given, in which case the density is mass / volume. Throws InputError when the total
 /// volume is not positive (open or inward-wound pieces) or a piece is empty.
-MassProperties compute_mass_properties(const std::vector<TriangleMesh>& pieces, double density,
+SimMassProperties compute_mass_properties(const std::vector<TriangleMesh>& pieces, double density,
                                        std::optional<double> mass = std::nullopt);
 
 /// Mass properties of `object` (its density or mass override).
-MassProperties compute_mass_properties(const SimObject& object);
+SimMassProperties compute_mass_properties(const SimObject& object);
 
-/// Loads an object's convex pieces: a mesh file (each OBJ `o`/`g` group, or the whole file, a piece), or a
-/// folder whose mesh files (sorted by name) are the pieces, or an object folder with a `collision/`
-/// subfolder (the shared ContactDB layout). Throws InputError when nothing loadable is found.
-SimObject load_sim_object(const std::filesystem::path& path, double density = 500.0);
+/// Loads an object's convex pieces from what `dexsynth generate` also accepts: a mesh file (its pieces are
+/// the ObjectModel's: shipped collision/contact*.stl or collision/vhacd.obj beside it, else the convex
+/// hull), a procedural spec such as sphere:0.04 (the convex hull of its tessellation), a folder whose mesh
+/// files (sorted by name) are the pieces, or an object folder with a `collision/` subfolder (the shared
+/// ContactDB layout). Throws InputError when nothing loadable is found.
+SimObject load_sim_object(const std::string& spec, double density = 500.0);
+
+class ObjectModel;
+/// The simulator's object from an ObjectModel: its convex pieces, in its frame O.
+SimObject sim_object_from_model(const ObjectModel& model, double density = 500.0);
 
 }  // namespace dexsynth
