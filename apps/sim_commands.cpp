@@ -31,8 +31,9 @@ void add_common(CLI::App* command, CommonArgs& args) {
   command
       ->add_option(
           "--object", args.object,
-          "Object convex pieces: a mesh file (OBJ groups are pieces), a folder of piece files, or an "
-          "object folder with collision/ (ContactDB layout)")
+          "Object: a mesh file (simulated through its shipped convex pieces, else its convex hull), a "
+          "procedural spec such as sphere:0.04, a folder of piece files, or an object folder with "
+          "collision/ (ContactDB layout)")
       ->required();
   command->add_option("--protocol", args.protocol, "Success test: paper or strict (constants below)")
       ->check(CLI::IsMember(Protocol::preset_names()));
