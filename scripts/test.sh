@@ -3,11 +3,13 @@
 # DEXSYNTH_ASSETS (default: ../shared/assets beside the checkout) and fail when it is absent.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-export DEXSYNTH_ASSETS="${DEXSYNTH_ASSETS:-$root/../shared/assets}"
-if [[ ! -d "$DEXSYNTH_ASSETS/hands" ]]; then
-  echo "test.sh: DEXSYNTH_ASSETS='$DEXSYNTH_ASSETS' has no hands/ folder; point it at the shared assets" >&2
+assets="${DEXSYNTH_ASSETS:-$root/../shared/assets}"
+if [[ ! -d "$assets/hands" ]]; then
+  echo "test.sh: DEXSYNTH_ASSETS='$assets' has no hands/ folder; point it at the shared assets" >&2
   exit 1
 fi
+# Absolute: the tests run from inside build/.
+export DEXSYNTH_ASSETS="$(cd "$assets" && pwd)"
 "$root/scripts/install-deps.sh"
 "$root/scripts/build.sh"
 cd "$root/build"
