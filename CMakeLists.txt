@@ -18,9 +18,16 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(DEXSYNTH_BUILD_TESTS "Build the unit tests" ON)
 option(DEXSYNTH_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
+# The heavy optional parts stay behind these options so the core builds and tests without them. None is
+# written yet: turning one on says so instead of silently building nothing.
 option(DEXSYNTH_WITH_MPI "Build MPI sharding (Open MPI)" OFF)
 option(DEXSYNTH_WITH_PYTHON "Build the pybind11 module" OFF)
 option(DEXSYNTH_WITH_TORCH "Build the libtorch-based learned initialiser" OFF)
+foreach(optional_part MPI PYTHON TORCH)
+  if(DEXSYNTH_WITH_${optional_part})
+    message(FATAL_ERROR "DEXSYNTH_WITH_${optional_part}: this part is not written yet")
+  endif()
+endforeach()
 
 include(CMakePackageConfigHelpers)
 
