@@ -65,7 +65,7 @@ void add_generate_command(CLI::App& app) {
     int num_grasps = 16, threads = 0, explore_steps = -1, candidates = 24;
     std::uint64_t seed = 0;
     double palm_cone = 30.0, table_height = NAN;
-    bool quiet = false;
+    bool quiet = false, link_penetration = false;
     std::vector<std::string> ipopt_options;
   };
   auto args = std::make_shared<Args>();
@@ -107,6 +107,9 @@ void add_generate_command(CLI::App& app) {
   command->add_option("--ipopt-option", args->ipopt_options,
                       "Passed to Ipopt as NAME=VALUE (numbers as numeric or integer options, else strings); "
                       "repeatable, e.g. --ipopt-option mu_strategy=adaptive --ipopt-option max_iter=50");
+  command->add_flag("--link-penetration", args->link_penetration,
+                    "Also penalise self-penetration and object points inside the hand (convex hulls of the "
+                    "links' collision geometry)");
   command->add_flag("--quiet", args->quiet, "No progress line (it is shown only on a terminal anyway)");
   command->callback([args] {
     const HandModel hand = HandModel::from_urdf(args->hand);
@@ -130,6 +133,7 @@ void add_generate_command(CLI::App& app) {
     options.threads = args->threads;
     options.candidates_per_finger = args->candidates;
     if (args->explore_steps >= 0) options.explorer.steps = args->explore_steps;
+    options.link_penetration = args->link_penetration;
     if (args->solver == "ipopt") {
       options.solver = RefinementSolver::kIpopt;
     } else if (args->solver == "explore-only") {

@@ -1,3 +1,3 @@
 dexsynth_add_module(energies
-  SOURCES src/object_field.cpp src/object_model_field.cpp src/terms.cpp src/grasp_energy.cpp
+  SOURCES src/object_field.cpp src/object_model_field.cpp src/terms.cpp src/grasp_energy.cpp src/hand_collision.cpp
   PUBLIC dexsynth::kinematics dexsynth::geometry)

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <mutex>
 
 #include <tbb/blocked_range.h>
@@ -10,6 +11,7 @@
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/energies/hand_collision.h"
 
 namespace dexsynth {
 namespace {
@@ -42,9 +44,21 @@ double truncated_normal(double mean, double sigma, double low, double high, Rand
 }
 
 /// The energy every stage of a run uses: the default terms plus the palm and table constraints.
-GraspEnergy build_energy(const HandModel& hand, const ObjectField& field, const PalmFrame& palm,
-                         const SynthesisOptions& options) {
-  GraspEnergy energy = GraspEnergy::with_default_terms(hand, field, options.weights);
+GraspEnergy build_energy(const HandModel& hand, const SynthesisObject& object, const PalmFrame& palm,
+                         const SynthesisOptions& options, const HandCollisionModel* collision) {
+  GraspEnergy energy = GraspEnergy::with_default_terms(hand, object.field, options.weights);
+  if (collision) {
+    std::vector<LinkPoint> cloud;
+    for (int k = 0; k < hand.point_cloud().size(); ++k)
+      cloud.push_back({hand.point_cloud().link[k], hand.point_cloud().p_L.row(k).transpose()});
+    energy.add(std::make_shared<SelfPenetrationTerm>(*collision, cloud), options.weights.self_penetration);
+    Points3 object_points(0, 3);
+    for (int index : farthest_point_sampling(object.surface.points, 256, 0)) {
+      object_points.conservativeResize(object_points.rows() + 1, 3);
+      object_points.row(object_points.rows() - 1) = object.surface.points.row(index);
+    }
+    energy.add(std::make_shared<ObjectInHandTerm>(*collision, object_points), options.weights.object_in_hand);
+  }
   if (options.palm)
     energy.add(std::make_shared<PalmOrientationTerm>(palm, options.palm->direction_W,
                                                      options.palm->cone_degrees * kDegree),
@@ -174,7 +188,9 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   check_options(hand, object, options);
   const auto begin = std::chrono::steady_clock::now();
   const PalmFrame palm = estimate_palm_frame(hand);
-  const GraspEnergy energy = build_energy(hand, object.field, palm, options);
+  const std::unique_ptr<HandCollisionModel> collision =
+      options.link_penetration ? std::make_unique<HandCollisionModel>(hand) : nullptr;
+  const GraspEnergy energy = build_energy(hand, object, palm, options, collision.get());
   const ContactCandidates candidates =
       ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed);
   const Eigen::VectorXd lower = hand.independent_lower(), upper = hand.independent_upper();

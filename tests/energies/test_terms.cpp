@@ -10,6 +10,7 @@
 #include "dexsynth/core/derivative_check.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/energies/grasp_energy.h"
+#include "dexsynth/energies/hand_collision.h"
 #include "dexsynth/energies/object_model_field.h"
 #include "test_support.h"
 
@@ -44,7 +45,23 @@ Eigen::VectorXd configuration_near(const HandModel& model, const Eigen::Vector3d
   return q;
 }
 
-std::vector<std::shared_ptr<const EnergyTerm>> all_terms(const HandModel& model) {
+const HandCollisionModel& collision_model(const HandModel& model) {
+  static std::map<const HandModel*, std::unique_ptr<HandCollisionModel>> cache;
+  auto& entry = cache[&model];
+  if (!entry) entry = std::make_unique<HandCollisionModel>(model);
+  return *entry;
+}
+
+std::vector<std::shared_ptr<const EnergyTerm>> all_terms(const HandModel& model,
+                                                         const Eigen::Vector3d& centre) {
+  // Object points for the object-in-hand term: any fixed world points near the hand will do.
+  Random random(77);
+  Points3 object_points(300, 3);
+  for (int j = 0; j < 300; ++j)
+    object_points.row(j) = (centre + 0.06 * random.uniform() * random.unit_vector()).transpose();
+  std::vector<LinkPoint> cloud;
+  for (int k = 0; k < model.point_cloud().size(); ++k)
+    cloud.push_back({model.point_cloud().link[k], model.point_cloud().p_L.row(k).transpose()});
   std::vector<LinkPoint> probes;
   for (int k = 0; k < model.point_cloud().size(); k += 4)
     probes.push_back({model.point_cloud().link[k], model.point_cloud().p_L.row(k).transpose()});
@@ -54,7 +71,9 @@ std::vector<std::shared_ptr<const EnergyTerm>> all_terms(const HandModel& model)
           std::shared_ptr<const EnergyTerm>(HandPenetrationTerm::from_point_cloud(model, 0.002)),
           std::make_shared<JointLimitTerm>(),
           std::make_shared<PalmOrientationTerm>(palm, Eigen::Vector3d(0, 0, -1), 0.3),
-          std::make_shared<TablePlaneTerm>(probes, Eigen::Vector3d(0, 0.3, 1), -0.03)};
+          std::make_shared<TablePlaneTerm>(probes, Eigen::Vector3d(0, 0.3, 1), -0.03),
+          std::make_shared<ObjectInHandTerm>(collision_model(model), object_points),
+          std::make_shared<SelfPenetrationTerm>(collision_model(model), cloud)};
 }
 
 /// Worst relative error of each term's Jacobian over `samples` configurations near the object. The energies
@@ -68,7 +87,7 @@ std::map<std::string, double> worst_term_errors(const HandModel& model, const Ob
   const ContactCandidates candidates = ContactCandidates::from_hand(model, 8, seed);
   std::map<std::string, double> worst;
   HandData data(model);
-  for (const auto& term : all_terms(model)) {
+  for (const auto& term : all_terms(model, object.centre_of_mass())) {
     int skipped = 0;
     for (int s = 0; s < samples; ++s) {
       Eigen::VectorXd q = configuration_near(model, object.centre_of_mass(), random);
@@ -241,6 +260,29 @@ TEST(ForceClosure, ZeroForARegularTetrahedronPositiveForOneSidedAndOriginInvaria
     // Two inward normals on one side: |sum c|^2 = |(-1,0,0) + (-1,-1,0)/sqrt2|^2 = 2 + sqrt2.
     EXPECT_NEAR(force_closure(model, sphere, world_contacts(model, one_side)), 2 + std::sqrt(2.0), 1e-12);
   }
+}
+
+TEST(HandCollision, DepthsAndPairsOnTheDemoHand) {
+  const HandModel& model = hand("demo");
+  const HandCollisionModel& collision = collision_model(model);
+  HandData data(model);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(model.num_independent());
+  forward_kinematics(model, data, model.full_from_independent(q));
+  // The palm is a 3 x 9 x 10 cm box at the origin: its centre is 1.5 cm deep, a point 1 cm beyond its
+  // +x face is outside.
+  Points3 points(2, 3);
+  points << 0, 0, 0, 0.025, 0, 0;
+  Eigen::VectorXd r(2);
+  ObjectInHandTerm(collision, points)
+      .evaluate(TermInput{model, data, q, SphereField({0, 0, 0}, 0.01), {}}, r, nullptr);
+  EXPECT_NEAR(r[0], 0.015, 1e-12);
+  EXPECT_EQ(r[1], 0.0);
+  const int palm = model.find_link("palm"), proximal = model.find_link("index_proximal"),
+            distal = model.find_link("index_distal"), other = model.find_link("middle_distal");
+  EXPECT_FALSE(collision.checks(proximal, palm));  // parent and child
+  EXPECT_TRUE(collision.checks(distal, palm));
+  EXPECT_TRUE(collision.checks(distal, other));
+  EXPECT_FALSE(collision.checks(distal, distal));
 }
 
 TEST(PalmFrame, DemoHandApproachesAlongPlusX) {

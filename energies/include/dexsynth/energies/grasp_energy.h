@@ -34,6 +34,8 @@ struct EnergyWeights {
   double joint_limits = 1e2;
   double palm_orientation = 1e4;
   double table = 1e5;
+  double self_penetration = 1e5;  ///< with SynthesisOptions::link_penetration
+  double object_in_hand = 1e5;    ///< with SynthesisOptions::link_penetration
 };
 
 class GraspEnergy {

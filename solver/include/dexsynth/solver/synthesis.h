@@ -68,6 +68,9 @@ struct SynthesisOptions {
   NloptOptions nlopt;
   std::optional<PalmConstraint> palm;
   std::optional<TableConstraint> table;
+  /// Also penalise self-penetration between non-adjacent links and object points inside the hand (convex
+  /// hulls of the links' collision geometry). Off by default until measured on the benchmarks.
+  bool link_penetration = false;
   /// Instead of the initialiser: start grasp i from initial_q_full[i % size] (full vectors).
   std::vector<Eigen::VectorXd> initial_q_full;
   int threads = 0;  ///< 0: TBB's default
