@@ -10,6 +10,20 @@
 #include "dexsynth/sim/validator.h"
 
 namespace dexsynth {
+namespace {
+
+/// The hand at q_full and the object at its start pose, then MuJoCo's collision detection.
+void pose_and_collide(const SimScene& scene, mjData* d, const Eigen::VectorXd& q_full) {
+  for (int i = 0; i < q_full.size(); ++i) d->qpos[scene.qpos_address(i)] = q_full[i];
+  mjtNum* object = d->qpos + scene.object_qpos();
+  object[0] = object[1] = object[2] = 0.0;
+  object[3] = 1.0;
+  object[4] = object[5] = object[6] = 0.0;
+  mj_kinematics(scene.model(), d);
+  mj_collision(scene.model(), d);
+}
+
+}  // namespace
 
 Eigen::VectorXd close_until_contact(const SimScene& scene, const Eigen::VectorXd& q_open,
                                     const ClosingDirections& direction, const ClosingOptions& options) {
@@ -30,13 +44,7 @@ Eigen::VectorXd close_until_contact(const SimScene& scene, const Eigen::VectorXd
   mjData* d = mj_makeData(m);
   auto touching = [&](const Eigen::VectorXd& q_full) {
     std::vector<bool> blocked(n, false);
-    for (int i = 0; i < q_full.size(); ++i) d->qpos[scene.qpos_address(i)] = q_full[i];
-    mjtNum* object = d->qpos + scene.object_qpos();
-    object[0] = object[1] = object[2] = 0.0;
-    object[3] = 1.0;
-    object[4] = object[5] = object[6] = 0.0;
-    mj_kinematics(m, d);
-    mj_collision(m, d);
+    pose_and_collide(scene, d, q_full);
     for (int k = 0; k < d->ncon; ++k) {
       const mjContact& c = d->contact[k];
       int hand_geom = -1;
@@ -128,13 +136,7 @@ Eigen::VectorXd place_and_close(const SimScene& scene, const Eigen::VectorXd& q_
   const Eigen::Vector3d p_WCm = scene.object_mass().p_OCm;
   mjData* d = mj_makeData(m);
   auto penetrates = [&](const Eigen::VectorXd& q_full) {
-    for (int i = 0; i < q_full.size(); ++i) d->qpos[scene.qpos_address(i)] = q_full[i];
-    mjtNum* object = d->qpos + scene.object_qpos();
-    object[0] = object[1] = object[2] = 0.0;
-    object[3] = 1.0;
-    object[4] = object[5] = object[6] = 0.0;
-    mj_kinematics(m, d);
-    mj_collision(m, d);
+    pose_and_collide(scene, d, q_full);
     for (int k = 0; k < d->ncon; ++k) {
       const mjContact& c = d->contact[k];
       if ((scene.is_hand_geom(c.geom1) && scene.is_object_geom(c.geom2)) ||
