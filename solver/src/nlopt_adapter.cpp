@@ -50,6 +50,12 @@ void inequality(unsigned m, double* result, unsigned n, const double* x, double*
 
 }  // namespace
 
+void check_nlopt_algorithm(const std::string& algorithm) {
+  require_input(
+      static_cast<int>(nlopt_algorithm_from_string(algorithm.c_str())) >= 0,
+      "nlopt: unknown algorithm '" + algorithm + "' (use NLopt's names, e.g. LD_LBFGS, LD_SLSQP, LN_BOBYQA)");
+}
+
 SolveSummary solve_with_nlopt(const GraspProblem& problem, const Eigen::VectorXd& q0,
                               const NloptOptions& options) {
   problem.check_start(q0);

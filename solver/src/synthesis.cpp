@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <memory>
 #include <mutex>
 
@@ -107,6 +108,7 @@ void check_options(const HandModel& hand, const SynthesisObject& object, const S
         "synthesis: contradictory constraints: every palm direction allowed by the palm cone points up "
         "from below the table plane");
   }
+  if (options.solver == RefinementSolver::kNlopt) check_nlopt_algorithm(options.nlopt.algorithm);
   for (size_t i = 0; i < options.initial_q_full.size(); ++i) {
     const Eigen::VectorXd& q = options.initial_q_full[i];
     require_input(q.size() == hand.num_full(), "synthesis: initial q " + std::to_string(i) + " has " +

@@ -99,6 +99,9 @@ TEST(Synthesis, BadOptionsAreRefused) {
   EXPECT_THROW(synthesize(hand, object, options), InputError);
   options.palm.reset();
   options.table.reset();
+  options.nlopt.algorithm = "LD_NOT_AN_ALGORITHM";
+  EXPECT_THROW(synthesize(hand, object, options), InputError);
+  options.nlopt.algorithm = "LD_SLSQP";
   Eigen::VectorXd q = hand.canonical_full_configuration();
   q[7] = NAN;
   options.initial_q_full = {q};

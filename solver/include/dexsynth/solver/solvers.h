@@ -52,6 +52,9 @@ struct NloptOptions {
   double max_seconds = 60.0;  ///< a safety net only (a time limit makes results machine-dependent)
 };
 
+/// Throws InputError unless `algorithm` is one of NLopt's algorithm names.
+void check_nlopt_algorithm(const std::string& algorithm);
+
 /// Refines q0 with NLopt. Constraints are passed as inequalities/equalities when the algorithm supports
 /// them (LD_SLSQP, LD_MMA, LN_COBYLA...); otherwise InputError.
 SolveSummary solve_with_nlopt(const GraspProblem& problem, const Eigen::VectorXd& q0,
