@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_parsing.h"
 #include "commands.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/energies/object_model_field.h"
@@ -20,23 +21,6 @@
 
 namespace dexsynth::cli {
 namespace {
-
-Eigen::Vector3d parse_vector(const std::string& text, const std::string& option) {
-  std::stringstream stream(text);
-  std::vector<double> values;
-  for (std::string item; std::getline(stream, item, ',');) {
-    try {
-      size_t used = 0;
-      values.push_back(std::stod(item, &used));
-      require_input(used == item.size(), "");
-    } catch (const std::exception&) {
-      throw InputError(option + ": '" + text + "' is not three comma-separated numbers");
-    }
-  }
-  require_input(values.size() == 3 && Eigen::Vector3d(values[0], values[1], values[2]).allFinite(),
-                option + ": '" + text + "' is not three comma-separated numbers");
-  return {values[0], values[1], values[2]};
-}
 
 /// A terminal progress line on stderr: count, rate and ETA.
 class ProgressLine {
@@ -162,7 +146,7 @@ void add_generate_command(CLI::App& app) {
         options.ipopt.string_options[name] = value;
     }
     if (!args->palm_direction.empty())
-      options.palm = PalmConstraint{parse_vector(args->palm_direction, "--palm-direction"), args->palm_cone};
+      options.palm = PalmConstraint{parse_vector3(args->palm_direction, "--palm-direction"), args->palm_cone};
     if (std::isfinite(args->table_height))
       options.table = TableConstraint{Eigen::Vector3d::UnitZ(), args->table_height};
 

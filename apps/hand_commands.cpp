@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_parsing.h"
 #include "commands.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
@@ -18,25 +19,6 @@ namespace {
 
 nlohmann::json finite_or_null(double value) {
   return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
-}
-
-std::vector<double> parse_values(const std::string& text, const std::string& option) {
-  std::vector<double> values;
-  std::stringstream stream(text);
-  for (std::string item; std::getline(stream, item, ',');) {
-    size_t used = 0;
-    double value = 0;
-    try {
-      value = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    require_input(
-        used > 0 && item.find_first_not_of(" \t", used) == std::string::npos && std::isfinite(value),
-        option + ": '" + item + "' is not a finite number (expected comma-separated values)");
-    values.push_back(value);
-  }
-  return values;
 }
 
 nlohmann::json hand_info_json(const HandModel& model) {
@@ -180,7 +162,7 @@ void add_hand_commands(CLI::App& app) {
     if (fk_args->canonical) {
       q_full = model.canonical_full_configuration();
     } else {
-      const std::vector<double> values = parse_values(fk_args->q, "--q");
+      const std::vector<double> values = parse_numbers(fk_args->q, "--q");
       const Eigen::VectorXd given = Eigen::Map<const Eigen::VectorXd>(values.data(), values.size());
       const int expected = fk_args->independent ? model.num_independent() : model.num_full();
       require_input(given.size() == expected, "--q: hand '" + model.name() + "' needs " +
