@@ -114,6 +114,7 @@ std::string Protocol::to_json() const {
   j["base_hold"] = to_string(base_hold);
   j["base_stiffness"] = base_stiffness;
   j["base_damping"] = base_damping;
+  j["rigid_wrist"] = rigid_wrist;
   j["density"] = density;
   j["object_mass"] = object_mass;
   j["outer_fraction"] = outer_fraction;

@@ -17,12 +17,14 @@
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
+#include "dexsynth/sim/validator.h"
 
 namespace dexsynth {
 namespace {
 
 constexpr const char* kObjectBody = "dexsynth_object";
 constexpr const char* kHandTarget = "dexsynth_hand_target";
+constexpr const char* kPalmTarget = "dexsynth_palm_target";
 
 // MuJoCo errors end the process by default; as exceptions they become one failed grasp or a clear
 // message. Warnings are counted in mjData::warning, which is what the validator reads.
@@ -91,7 +93,8 @@ std::string vertex_list(const Points3& vertices, const Eigen::Isometry3d& X = Ei
 // MuJoCo's names for hand bodies: the link name, except where it clashes with MuJoCo's own world body
 // or dexsynth's bodies (ShadowHand's URDF root is called "world").
 std::string body_name(const std::string& link) {
-  if (link == "world" || link == kObjectBody || link == kHandTarget) return "dexsynth_hand_" + link;
+  if (link == "world" || link == kObjectBody || link == kHandTarget || link == kPalmTarget)
+    return "dexsynth_hand_" + link;
   return link;
 }
 
@@ -158,7 +161,36 @@ struct XmlInput {
   SimMassProperties mass;
   std::map<std::string, UrdfInertial> inertials;
   std::vector<std::pair<std::string, std::string>> excluded;
+  int palm_link = -1;  // welded too (rigid wrist), -1 when only the root is
 };
+
+// The deepest link whose subtree holds every finger tip (ShadowHand's palm), when movable joints lie
+// between it and the URDF root (ShadowHand's WRJ2, WRJ1): -1 otherwise, and for hands with fewer than two
+// tips. The grasp controller holds these joints (they carry every finger).
+int wrist_carried_palm(const HandModel& hand) {
+  if (hand.finger_tips().size() < 2) return -1;
+  auto chain = [&](int link) {
+    std::vector<int> up;
+    for (int l = link; l >= 0; l = hand.link(l).parent) up.insert(up.begin(), l);
+    return up;  // root first
+  };
+  std::vector<int> common = chain(hand.finger_tips()[0].finger_link);
+  for (const FingerTip& tip : hand.finger_tips()) {
+    const std::vector<int> other = chain(tip.finger_link);
+    size_t n = 0;
+    while (n < common.size() && n < other.size() && common[n] == other[n]) ++n;
+    common.resize(n);
+  }
+  // The root chain ends at the base link; look for movable joints between it and the common ancestor.
+  bool below_base = false, movable = false;
+  int palm = -1;
+  for (int l : common) {
+    if (below_base && hand.link(l).joint.is_movable()) movable = true;
+    if (l == hand.base_link()) below_base = true;
+    if (below_base && !hand.link(l).is_virtual) palm = l;
+  }
+  return movable ? palm : -1;
+}
 
 void write_geom(std::ostringstream& xml, const LinkGeometry& geometry, const std::string& mesh_name,
                 const std::string& attributes) {
@@ -249,6 +281,8 @@ std::string generate_mjcf(const XmlInput& in) {
     xml << "<light directional=\"true\" pos=\"0 0 1\" dir=\"-0.3 -0.3 -1\" diffuse=\"0.6 0.6 0.6\" "
            "castshadow=\"false\"/>\n";
   if (weld) xml << "<body name=\"" << kHandTarget << "\" mocap=\"true\"/>\n";
+  const bool weld_palm = weld && in.palm_link >= 0;
+  if (weld_palm) xml << "<body name=\"" << kPalmTarget << "\" mocap=\"true\"/>\n";
 
   // Hand bodies, depth first from the URDF root.
   std::function<void(int)> write_body = [&](int l) {
@@ -319,9 +353,16 @@ std::string generate_mjcf(const XmlInput& in) {
       xml << "<exclude body1=\"" << xml_escape(a) << "\" body2=\"" << xml_escape(b) << "\"/>\n";
     xml << "</contact>\n";
   }
-  if (weld)
-    xml << "<equality><weld body1=\"" << kHandTarget << "\" body2=\""
-        << xml_escape(hand.link(hand.base_link()).name) << "\" relpose=\"0 0 0 1 0 0 0\"/></equality>\n";
+  // The weld's body2 is the root's MuJoCo body name (ShadowHand's root link is called "world", which
+  // MJCF would read as the world body and weld nothing).
+  if (weld) {
+    xml << "<equality>\n<weld body1=\"" << kHandTarget << "\" body2=\""
+        << xml_escape(body_name(hand.link(hand.base_link()).name)) << "\" relpose=\"0 0 0 1 0 0 0\"/>\n";
+    if (weld_palm)
+      xml << "<weld body1=\"" << kPalmTarget << "\" body2=\""
+          << xml_escape(body_name(hand.link(in.palm_link).name)) << "\" relpose=\"0 0 0 1 0 0 0\"/>\n";
+    xml << "</equality>\n";
+  }
 
   // Position actuators: every URDF joint; the virtual joints too unless the root is welded.
   xml << "<actuator>\n";
@@ -393,6 +434,8 @@ SimScene& SimScene::operator=(SimScene&& other) noexcept {
   object_qpos_ = other.object_qpos_;
   object_dof_ = other.object_dof_;
   mocap_ = other.mocap_;
+  palm_mocap_ = other.palm_mocap_;
+  palm_link_ = other.palm_link_;
   geom_role_ = std::move(other.geom_role_);
   body_of_link_ = std::move(other.body_of_link_);
   link_of_body_ = std::move(other.link_of_body_);
@@ -404,7 +447,8 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
                          const SceneOptions& options) {
   install_mujoco_handlers();
   protocol.validate();
-  XmlInput in{&hand, &object, &protocol, &options, {}, {}, {}};
+  XmlInput in{&hand, &object, &protocol, &options, {}, {}, {}, -1};
+  if (protocol.base_hold == BaseHold::kWeld && protocol.rigid_wrist) in.palm_link = wrist_carried_palm(hand);
   in.mass = compute_mass_properties(
       object.convex_pieces, protocol.density,
       protocol.object_mass > 0.0 ? std::optional<double>(protocol.object_mass) : object.mass_override);
@@ -471,6 +515,10 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
   scene.object_dof_ = m->jnt_dofadr[free_joint];
   if (protocol.base_hold == BaseHold::kWeld)
     scene.mocap_ = m->body_mocapid[mj_name2id(m, mjOBJ_BODY, kHandTarget)];
+  if (in.palm_link >= 0 && protocol.base_hold == BaseHold::kWeld) {
+    scene.palm_mocap_ = m->body_mocapid[mj_name2id(m, mjOBJ_BODY, kPalmTarget)];
+    scene.palm_link_ = in.palm_link;
+  }
   scene.body_of_link_.assign(hand.num_links(), -1);
   scene.link_of_body_.assign(m->nbody, -1);
   for (int l = 0; l < hand.num_links(); ++l) {
@@ -487,6 +535,25 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
     scene.actuator_of_full_.push_back(mj_name2id(m, mjOBJ_ACTUATOR, ("act:" + name).c_str()));
   }
   return scene;
+}
+
+void SimScene::set_hold_targets(mjData_* d, const Eigen::VectorXd& q_full) const {
+  if (mocap_ < 0) return;
+  require_input(q_full.size() == hand_->num_full(), "set_hold_targets: q has the wrong size");
+  auto put = [&](int mocap, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+    const Eigen::Quaterniond q(R);
+    for (int k = 0; k < 3; ++k) d->mocap_pos[3 * mocap + k] = p[k];
+    d->mocap_quat[4 * mocap + 0] = q.w();
+    d->mocap_quat[4 * mocap + 1] = q.x();
+    d->mocap_quat[4 * mocap + 2] = q.y();
+    d->mocap_quat[4 * mocap + 3] = q.z();
+  };
+  put(mocap_, q_full.head<3>(), rotation_xyz(q_full.segment<3>(3)));
+  if (palm_mocap_ >= 0) {
+    HandData data(*hand_);
+    forward_kinematics(*hand_, data, q_full);
+    put(palm_mocap_, data.X_WL[palm_link_].translation(), data.X_WL[palm_link_].linear());
+  }
 }
 
 }  // namespace dexsynth

@@ -68,16 +68,7 @@ class Run {
       if (s_.actuator(i) >= 0) d_->ctrl[s_.actuator(i)] = q_full[i];
   }
 
-  void set_base_target(const Eigen::VectorXd& q_full) {
-    const int mocap = s_.hand_target_mocap();
-    if (mocap < 0) return;
-    const Eigen::Quaterniond q(rotation_xyz(q_full.segment<3>(3)));
-    for (int k = 0; k < 3; ++k) d_->mocap_pos[3 * mocap + k] = q_full[k];
-    d_->mocap_quat[4 * mocap + 0] = q.w();
-    d_->mocap_quat[4 * mocap + 1] = q.x();
-    d_->mocap_quat[4 * mocap + 2] = q.y();
-    d_->mocap_quat[4 * mocap + 3] = q.z();
-  }
+  void set_base_target(const Eigen::VectorXd& q_full) { s_.set_hold_targets(d_, q_full); }
 
   void set_force(const std::array<double, 3>& direction, double magnitude) {
     mjtNum* f = d_->xfrc_applied + 6 * s_.object_body();

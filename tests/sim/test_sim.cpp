@@ -273,6 +273,63 @@ TEST_F(DemoHandSim, DeepInitialPenetrationIsFlaggedAndFailsStrict) {
   }
 }
 
+// Under strict the hand root is welded to its target: pushed with 2 N and 0.2 N m on the root and on the
+// palm (four times the protocol's largest load on the object, in all) in six directions, with no object to
+// lean on, the root and the palm stay at their poses at the grasp, which dexsynth's FK gives independently of
+// MuJoCo. ShadowHand's root link is called "world" (the weld once held MJCF's world body and the hand
+// floated) and its wrist joints WRJ2 / WRJ1 lie between the root and the palm (held rigid by the second
+// weld).
+TEST(StrictHold, EveryHandsRootAndPalmStayAtTheirTargetsUnderLoad) {
+  SimObject far = testing::box_object({0.02, 0.02, 0.02});
+  far.convex_pieces[0].vertices.col(0).array() += 5.0;
+  for (const auto& [label, urdf] : testing::shared_hand_urdfs()) {
+    const HandModel hand = HandModel::from_urdf(urdf);
+    const SimScene scene = SimScene::build(hand, far, Protocol::strict());
+    if (label.rfind("shadow", 0) == 0) {
+      ASSERT_GE(scene.palm_link(), 0) << label;
+      EXPECT_EQ(hand.link(scene.palm_link()).name, "palm") << label;
+    } else {
+      EXPECT_EQ(scene.palm_link(), -1) << label;  // no joint carries every finger
+    }
+    const mjModel* m = scene.model();
+    SimData data(scene);
+    mjData* d = data.get();
+    Eigen::VectorXd q = hand.canonical_full_configuration();
+    q.head<6>() << 0.1, -0.2, 0.05, 0.4, -0.7, 1.2;
+    HandData fk(hand);
+    forward_kinematics(hand, fk, q);
+    const int palm = scene.palm_link() >= 0 ? scene.palm_link() : hand.base_link();
+    for (int direction = 0; direction < 6; ++direction) {
+      mj_resetData(m, d);
+      for (int i = 0; i < q.size(); ++i) d->qpos[scene.qpos_address(i)] = q[i];
+      for (int i = 0; i < q.size(); ++i)
+        if (scene.actuator(i) >= 0) d->ctrl[scene.actuator(i)] = q[i];
+      scene.set_hold_targets(d, q);
+      for (int link : {hand.base_link(), palm}) {
+        mjtNum* wrench = d->xfrc_applied + 6 * scene.body_of_link(link);
+        wrench[direction % 3] += direction < 3 ? 2.0 : -2.0;
+        wrench[3 + (direction + 1) % 3] += direction < 3 ? 0.2 : -0.2;
+      }
+      double moved = 0.0, turned = 0.0;
+      for (int step = 0; step < 250; ++step) {  // 1 s
+        mj_step(m, d);
+        for (int link : {hand.base_link(), palm}) {
+          const int body = scene.body_of_link(link);
+          const Eigen::Vector3d p(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]);
+          const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R(d->xmat + 9 * body);
+          moved = std::max(moved, (p - fk.X_WL[link].translation()).norm());
+          turned = std::max(turned, Eigen::AngleAxisd(fk.X_WL[link].linear().transpose() * R).angle());
+        }
+      }
+      EXPECT_LT(moved, 1e-3) << label << " direction " << direction;
+      if (direction == 0)
+        std::cout << label << ": root and palm within " << moved * 1e3 << " mm, "
+                  << turned * 180 / std::numbers::pi << " deg\n";
+      EXPECT_LT(turned, 0.5 * std::numbers::pi / 180) << label << " direction " << direction;
+    }
+  }
+}
+
 TEST_F(DemoHandSim, WrongSizedQIsAnInputError) {
   const SimScene scene = SimScene::build(*hand_, testing::box_object({0.04, 0.04, 0.04}), Protocol::paper());
   SimData data(scene);

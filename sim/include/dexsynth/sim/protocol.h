@@ -51,6 +51,10 @@ struct Protocol {
   BaseHold base_hold = BaseHold::kPositionControl;
   double base_stiffness = 1000.0;  ///< kp of the virtual joints (position control)
   double base_damping = 200.0;     ///< damping of the virtual joints
+  /// Under kWeld: joints between the URDF root and the palm (the deepest link holding every finger
+  /// tip; ShadowHand's WRJ2, WRJ1) are part of the hand root, held rigid by a second weld of the palm
+  /// at its pose in the grasp (DexGraspBench's ShadowHand has no wrist joints: its palm is the root).
+  bool rigid_wrist = true;
   // Object.
   double density = 500.0;    ///< kg/m^3 when no mass is set
   double object_mass = 0.0;  ///< kg; > 0 overrides the density (inertia scaled)

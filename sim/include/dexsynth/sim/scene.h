@@ -22,6 +22,7 @@
 #include "dexsynth/sim/sim_object.h"
 
 struct mjModel_;
+struct mjData_;
 
 namespace dexsynth {
 
@@ -59,6 +60,14 @@ class SimScene {
   int object_qpos() const { return object_qpos_; }  ///< 7 values: position, quaternion w x y z
   int object_dof() const { return object_dof_; }    ///< 6 values
   int hand_target_mocap() const { return mocap_; }  ///< mocap index of the weld target, -1 if none
+  /// Under Protocol::rigid_wrist: the link welded too (the deepest link holding every finger tip, when
+  /// movable joints lie between it and the root: ShadowHand's palm) and its mocap index; -1 if none.
+  int palm_link() const { return palm_link_; }
+  int palm_target_mocap() const { return palm_mocap_; }
+  /// Under BaseHold::kWeld, writes the weld targets of the grasp q_full (num_full values) into d's
+  /// mocap_pos / mocap_quat: the root at the grasp's base pose and, when welded, the palm at its pose
+  /// at q_full (dexsynth FK). Does nothing under position control.
+  void set_hold_targets(mjData_* d, const Eigen::VectorXd& q_full) const;
   /// MuJoCo body of a hand link (-1 for the virtual links), and the link of a body (-1 for others).
   int body_of_link(int link) const { return body_of_link_[link]; }
   int link_of_body(int body) const { return link_of_body_[body]; }
@@ -77,6 +86,7 @@ class SimScene {
   std::string mjcf_;
   std::vector<int> qpos_of_full_, dof_of_full_, actuator_of_full_;
   int object_body_ = -1, object_qpos_ = -1, object_dof_ = -1, mocap_ = -1;
+  int palm_mocap_ = -1, palm_link_ = -1;
   std::vector<int> geom_role_;
   std::vector<int> body_of_link_, link_of_body_;  // 0 other, 1 hand, 2 object
   std::vector<std::pair<std::string, std::string>> excluded_pairs_;
