@@ -18,12 +18,12 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(DEXSYNTH_BUILD_TESTS "Build the unit tests" ON)
 option(DEXSYNTH_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
-# The heavy optional parts stay behind these options so the core builds and tests without them. None is
-# written yet: turning one on says so instead of silently building nothing.
-option(DEXSYNTH_WITH_MPI "Build MPI sharding (Open MPI)" OFF)
+# The heavy optional parts stay behind these options so the core builds and tests without them. Those not
+# written yet say so when turned on instead of silently building nothing.
+option(DEXSYNTH_WITH_MPI "dataset build under mpirun: ranks split the work, rank 0 merges (Open MPI)" OFF)
 option(DEXSYNTH_WITH_PYTHON "Build the pybind11 module" OFF)
 option(DEXSYNTH_WITH_TORCH "Build the libtorch-based learned initialiser" OFF)
-foreach(optional_part MPI PYTHON TORCH)
+foreach(optional_part PYTHON TORCH)
   if(DEXSYNTH_WITH_${optional_part})
     message(FATAL_ERROR "DEXSYNTH_WITH_${optional_part}: this part is not written yet")
   endif()
@@ -61,6 +61,7 @@ add_subdirectory(kinematics)
 add_subdirectory(energies)
 add_subdirectory(solver)
 add_subdirectory(sim)
+add_subdirectory(dataset)
 add_subdirectory(apps)
 
 if(DEXSYNTH_BUILD_TESTS)

@@ -1,10 +1,15 @@
 #pragma once
 // Parsing of comma-separated numeric options, shared by the commands.
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include <Eigen/Core>
 
@@ -37,6 +42,16 @@ inline Eigen::Vector3d parse_vector3(const std::string& text, const std::string&
   const std::vector<double> values = parse_numbers(text, option);
   require_input(values.size() == 3, option + ": '" + text + "' is not three comma-separated numbers");
   return {values[0], values[1], values[2]};
+}
+
+/// Throws InputError unless a file can be created at `path` (its folder exists and is writable), so that a
+/// long run fails before it starts, not after.
+inline void require_writable_output(const std::string& path, const std::string& option) {
+  const std::filesystem::path folder = std::filesystem::absolute(path).parent_path();
+  require_input(std::filesystem::is_directory(folder),
+                option + " '" + path + "': folder '" + folder.string() + "' does not exist");
+  require_input(::access(folder.c_str(), W_OK) == 0, option + " '" + path + "': folder '" + folder.string() +
+                                                         "' is not writable (" + std::strerror(errno) + ")");
 }
 
 }  // namespace dexsynth::cli

@@ -10,5 +10,6 @@ void add_hand_commands(CLI::App& app);
 void add_object_commands(CLI::App& app);  ///< `dexsynth object info|sdf|grid-error`
 void add_sim_commands(CLI::App& app);  ///< `dexsynth validate|render|heuristic-grasps`
 void add_generate_command(CLI::App& app);  ///< `dexsynth generate`
+void add_dataset_commands(CLI::App& app);  ///< `dexsynth dataset build|merge|filter|stats|export`
 
 }  // namespace dexsynth::cli

@@ -16,14 +16,14 @@
 #include "dexsynth/sim/render.h"
 #include "dexsynth/sim/results_file.h"
 #include "dexsynth/sim/validator.h"
+#include "sim_cli.h"
 
 namespace dexsynth::cli {
 namespace {
 
 struct CommonArgs {
-  std::string hand, object, protocol = "paper";
-  double density = -1.0, mass = -1.0;
-  std::vector<std::string> overrides;
+  std::string hand, object;
+  ProtocolArgs protocol;
 };
 
 void add_common(CLI::App* command, CommonArgs& args) {
@@ -35,17 +35,26 @@ void add_common(CLI::App* command, CommonArgs& args) {
           "procedural spec such as sphere:0.04, a folder of piece files, or an object folder with "
           "collision/ (ContactDB layout)")
       ->required();
+  add_protocol_options(command, args.protocol);
+}
+
+}  // namespace
+
+void add_protocol_options(CLI::App* command, ProtocolArgs& args) {
   command->add_option("--protocol", args.protocol, "Success test: paper or strict (constants below)")
-      ->check(CLI::IsMember(Protocol::preset_names()));
+      ->check(CLI::IsMember(Protocol::preset_names()))
+      ->capture_default_str();
   command->add_option("--density", args.density, "Override the protocol's object density, kg/m^3");
   command->add_option("--mass", args.mass, "Override the object mass, kg (inertia scaled)");
   command->add_option(
       "--override", args.overrides,
       "Per-hand controller override JOINT=+1|-1|0 (increasing closes, decreasing closes, hold); "
       "repeatable; optional, the closing directions are derived from the kinematics");
+  command->footer("Protocols (every constant is also written to the output's `protocol` attribute):\n  " +
+                  Protocol::paper().describe() + "\n  " + Protocol::strict().describe() + "\n");
 }
 
-Protocol make_protocol(const CommonArgs& args) {
+Protocol make_protocol(const ProtocolArgs& args) {
   Protocol protocol = Protocol::preset(args.protocol);
   if (args.density > 0.0) protocol.density = args.density;
   if (args.mass > 0.0) protocol.object_mass = args.mass;
@@ -53,7 +62,7 @@ Protocol make_protocol(const CommonArgs& args) {
   return protocol;
 }
 
-ValidateOptions make_options(const CommonArgs& args) {
+ValidateOptions make_validate_options(const ProtocolArgs& args) {
   ValidateOptions options;
   for (const std::string& item : args.overrides) {
     const size_t equal = item.find('=');
@@ -66,13 +75,6 @@ ValidateOptions make_options(const CommonArgs& args) {
   }
   return options;
 }
-
-std::string protocol_footer() {
-  return "Protocols (every constant is also written to the output's `protocol` attribute):\n  " +
-         Protocol::paper().describe() + "\n  " + Protocol::strict().describe() + "\n";
-}
-
-}  // namespace
 
 void add_sim_commands(CLI::App& app) {
   // validate
@@ -98,14 +100,13 @@ void add_sim_commands(CLI::App& app) {
       "strict: test all six directions even after one fails (default: stop, as DexGraspBench)");
   validate->add_option("--mjcf", v->mjcf,
                        "Also write the generated MuJoCo scene (MJCF) here, for inspection");
-  validate->footer(protocol_footer());
   validate->callback([v] {
     const HandModel hand = HandModel::from_urdf(v->common.hand);
     const SimObject object = load_sim_object(v->common.object);
-    const Protocol protocol = make_protocol(v->common);
+    const Protocol protocol = make_protocol(v->common.protocol);
     GraspSet grasps = read_grasp_file(v->in);
     check_joint_names(grasps, hand, "--in '" + v->in + "'");
-    ValidateOptions options = make_options(v->common);
+    ValidateOptions options = make_validate_options(v->common.protocol);
     options.run_all_directions = v->all_directions;
     const SimScene scene = SimScene::build(hand, object, protocol);
     if (!v->mjcf.empty()) {
@@ -149,11 +150,10 @@ void add_sim_commands(CLI::App& app) {
   render->add_option("--out", r->out, "PNG file")->required();
   render->add_option("--size", r->size, "Pixels per view");
   render->add_flag("--after", r->after, "Second row: after the protocol's test (the object where it ended)");
-  render->footer(protocol_footer());
   render->callback([r] {
     const HandModel hand = HandModel::from_urdf(r->common.hand);
     const SimObject object = load_sim_object(r->common.object);
-    const Protocol protocol = make_protocol(r->common);
+    const Protocol protocol = make_protocol(r->common.protocol);
     const GraspSet grasps = read_grasp_file(r->in);
     check_joint_names(grasps, hand, "--in '" + r->in + "'");
     require_input(r->index >= 0 && r->index < grasps.q.rows(),
@@ -198,7 +198,7 @@ void add_sim_commands(CLI::App& app) {
   heuristic->callback([h] {
     const HandModel hand = HandModel::from_urdf(h->common.hand);
     const SimObject object = load_sim_object(h->common.object);
-    const SimScene scene = SimScene::build(hand, object, make_protocol(h->common));
+    const SimScene scene = SimScene::build(hand, object, make_protocol(h->common.protocol));
     Random random(h->seed);
     GraspSet grasps;
     grasps.joint_names = hand.full_joint_names();

@@ -17,7 +17,7 @@ option(DEXSYNTH_WITH_RENDERING "Build `dexsynth render` (MuJoCo offscreen render
 
 set(DEXSYNTH_SIM_SOURCES
   src/sim_object.cpp src/protocol.cpp src/grasp_controller.cpp src/scene.cpp src/validator.cpp
-  src/grasp_file.cpp src/closing.cpp src/results_file.cpp)
+  src/grasp_file.cpp src/hdf5_table.cpp src/closing.cpp src/results_file.cpp)
 if(DEXSYNTH_WITH_RENDERING)
   if(NOT (DEXSYNTH_OSMESA_LIBRARY AND DEXSYNTH_OSMESA_INCLUDE_DIR AND PNG_FOUND))
     message(FATAL_ERROR "DEXSYNTH_WITH_RENDERING needs libosmesa6-dev and libpng-dev")

@@ -58,7 +58,7 @@ void run(benchmark::State& state, const std::string& hand_path, RefinementSolver
   for (auto _ : state) {
     options.seed = seed++;
     const SynthesisResult result = synthesize(s.hand, SynthesisObject{*s.field, s.surface}, options);
-    for (const GraspResult& grasp : result.grasps) {
+    for (const SynthesizedGrasp& grasp : result.grasps) {
       energy.push_back(grasp.energy);
       distance.push_back(1000 * grasp.max_contact_distance);
       penetration.push_back(1000 * grasp.max_penetration);

@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/core/hash.h"
 
 namespace dexsynth {
 namespace {
@@ -28,12 +29,6 @@ struct Header {
   std::uint64_t payload_bytes;
   std::uint64_t checksum;
 };
-
-std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t hash = 1469598103934665603ull) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < bytes; ++i) hash = (hash ^ p[i]) * 1099511628211ull;
-  return hash;
-}
 
 std::string hex(std::uint64_t value) {
   std::ostringstream out;

@@ -13,6 +13,7 @@
 
 #include "cgal_backend.h"
 #include "dexsynth/core/error.h"
+#include "dexsynth/core/hash.h"
 #include "dexsynth/geometry/winding_number.h"
 
 namespace dexsynth {
@@ -48,12 +49,6 @@ struct ObjectModel::Data {
 };
 
 namespace {
-
-std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t hash) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < bytes; ++i) hash = (hash ^ p[i]) * 1099511628211ull;
-  return hash;
-}
 
 std::uint64_t edge_key(int a, int b) {
   if (a > b) std::swap(a, b);

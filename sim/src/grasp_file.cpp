@@ -8,70 +8,12 @@
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/kinematics/hand_model.h"
+#include "hdf5_detail.h"
 
 namespace dexsynth {
 namespace {
 
-// HDF5 prints its error stack to stderr by default; we report errors ourselves.
-void silence_hdf5() {
-  static bool done = false;
-  if (!done) {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    done = true;
-  }
-}
-
-// Closes an HDF5 handle on scope exit.
-struct Handle {
-  hid_t id = -1;
-  herr_t (*closer)(hid_t) = nullptr;
-  Handle(hid_t value, herr_t (*close)(hid_t)) : id(value), closer(close) {}
-  ~Handle() {
-    if (id >= 0 && closer) closer(id);
-  }
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  operator hid_t() const { return id; }
-  bool ok() const { return id >= 0; }
-};
-
-void check(herr_t status, const std::string& what) {
-  if (status < 0) throw std::runtime_error("HDF5: " + what + " failed");
-}
-
-hid_t vlen_utf8() {
-  hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, H5T_VARIABLE);
-  H5Tset_cset(type, H5T_CSET_UTF8);
-  return type;
-}
-
-// Reads a string or string-list attribute (vlen or fixed length).
-std::vector<std::string> read_strings(hid_t attribute) {
-  Handle type(H5Aget_type(attribute), H5Tclose);
-  Handle space(H5Aget_space(attribute), H5Sclose);
-  require_input(H5Tget_class(type) == H5T_STRING, "attribute is not a string");
-  const hssize_t count = std::max<hssize_t>(1, H5Sget_simple_extent_npoints(space));
-  std::vector<std::string> values;
-  if (H5Tis_variable_str(type) > 0) {
-    Handle memory(vlen_utf8(), H5Tclose);
-    std::vector<char*> buffer(count, nullptr);
-    check(H5Aread(attribute, memory, buffer.data()), "reading a string attribute");
-    for (char* s : buffer) values.emplace_back(s ? s : "");
-    Handle dataspace(H5Aget_space(attribute), H5Sclose);
-    H5Dvlen_reclaim(memory, dataspace, H5P_DEFAULT, buffer.data());
-  } else {
-    const size_t size = H5Tget_size(type);
-    std::vector<char> buffer(size * count + 1, '\0');
-    check(H5Aread(attribute, type, buffer.data()), "reading a string attribute");
-    for (hssize_t i = 0; i < count; ++i) {
-      std::string s(buffer.data() + i * size, size);
-      s.erase(s.find_last_not_of(std::string("\0 ", 2)) + 1);
-      values.push_back(s);
-    }
-  }
-  return values;
-}
+using namespace hdf5_detail;
 
 std::optional<std::vector<std::string>> find_strings(hid_t object, const char* name) {
   if (H5Aexists(object, name) <= 0) return std::nullopt;
@@ -191,8 +133,12 @@ namespace {
 void write_dataset(hid_t file, const std::string& name, hid_t file_type, hid_t memory_type, int rank,
                    const hsize_t* dims, const void* data) {
   Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
-  Handle dataset(H5Dcreate2(file, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                 H5Dclose);
+  // "group/name" creates the groups; no modification times, so that the same data gives the same bytes.
+  Handle links(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  H5Pset_create_intermediate_group(links, 1);
+  Handle creation(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  H5Pset_obj_track_times(creation, false);
+  Handle dataset(H5Dcreate2(file, name.c_str(), file_type, space, links, creation, H5P_DEFAULT), H5Dclose);
   if (!dataset.ok()) throw std::runtime_error("HDF5: cannot create dataset '" + name + "'");
   bool empty = false;
   for (int i = 0; i < rank; ++i) empty |= dims[i] == 0;
@@ -213,6 +159,10 @@ void Hdf5Writer::write(const std::string& name, const std::vector<double>& value
 void Hdf5Writer::write(const std::string& name, const std::vector<std::int32_t>& values) {
   const hsize_t dims[1] = {values.size()};
   write_dataset(file_, name, H5T_STD_I32LE, H5T_NATIVE_INT32, 1, dims, values.data());
+}
+void Hdf5Writer::write(const std::string& name, const std::vector<std::uint64_t>& values) {
+  const hsize_t dims[1] = {values.size()};
+  write_dataset(file_, name, H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, dims, values.data());
 }
 void Hdf5Writer::write(const std::string& name, const Eigen::MatrixXi& matrix) {
   const Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows = matrix;

@@ -4,14 +4,8 @@
 
 namespace dexsynth {
 
-void write_validation_results(const std::filesystem::path& path, const GraspSet& grasps,
-                              const std::vector<GraspResult>& results, const SimScene& scene,
-                              const std::string& version) {
-  require_input(static_cast<Eigen::Index>(results.size()) == grasps.q.rows(),
-                "results: " + std::to_string(results.size()) + " results for " +
-                    std::to_string(grasps.q.rows()) + " grasps");
-  const HandModel& hand = scene.hand();
-  const Protocol& protocol = scene.protocol();
+Table validation_table(const std::vector<GraspResult>& results, const HandModel& hand,
+                       const Protocol& protocol, const std::string& prefix) {
   const int n = static_cast<int>(results.size()), F = hand.num_full(), K = hand.num_independent();
   const int D = static_cast<int>(protocol.directions.size());
   std::vector<std::uint8_t> success(n), filter(n), flagged(n), diverged(n);
@@ -45,40 +39,54 @@ void write_validation_results(const std::filesystem::path& path, const GraspSet&
     else
       closing.row(i).setZero();
   }
-  Hdf5Writer out(path);
-  out.write("q", grasps.q);
-  out.write_bool("success", success);
-  out.write_bool("filter_success", filter);
-  out.write("failure", failure);
-  out.write("displacement", displacement);
-  out.write("rotation", rotation);
-  out.write("final_distance", final_distance);
-  out.write("grasp_penetration", grasp_penetration);
-  out.write("initial_penetration", initial_penetration);
-  out.write_bool("penetration_flagged", flagged);
-  out.write("contacts_after_closing", contacts);
-  out.write("links_in_contact", links);
-  out.write_bool("diverged", diverged);
-  out.write("warnings", warnings);
-  out.write("q_final", q_final);
-  out.write("q_outer", q_outer);
-  out.write("q_inner", q_inner);
-  out.write("closing_direction", closing);
-  out.dataset_attribute("displacement", "units", "m");
-  out.dataset_attribute("rotation", "units", "rad");
-  out.dataset_attribute("q_final", "frame", "base pose in the object's final frame");
-  out.dataset_attribute("closing_direction", "columns", "independent coordinates (mimic followers left out)");
-  out.attribute("joint_names", hand.full_joint_names());
-  out.attribute("independent_joint_names", hand.independent_joint_names());
-  out.attribute("hand", hand.name());
-  out.attribute("object", scene.object_name());
-  out.attribute("protocol", protocol.to_json());
-  out.attribute("protocol_name", protocol.name);
-  out.attribute("object_mass", scene.object_mass().mass);
-  out.attribute("object_volume", scene.object_mass().volume);
-  out.attribute("simulator", std::string("MuJoCo 2.2.2"));
-  out.attribute("dexsynth_version", version);
-  out.close();
+  Table table;
+  auto& a = table.arrays;
+  a[prefix + "success"] = Array::bools(success);
+  a[prefix + "filter_success"] = Array::bools(filter);
+  a[prefix + "failure"] = Array::from(failure);
+  a[prefix + "displacement"] = Array::from(displacement);
+  a[prefix + "rotation"] = Array::from(rotation);
+  a[prefix + "final_distance"] = Array::from(final_distance);
+  a[prefix + "grasp_penetration"] = Array::from(grasp_penetration);
+  a[prefix + "initial_penetration"] = Array::from(initial_penetration);
+  a[prefix + "penetration_flagged"] = Array::bools(flagged);
+  a[prefix + "contacts_after_closing"] = Array::from(contacts);
+  a[prefix + "links_in_contact"] = Array::from(links);
+  a[prefix + "diverged"] = Array::bools(diverged);
+  a[prefix + "warnings"] = Array::from(warnings);
+  a[prefix + "q_final"] = Array::from(q_final);
+  a[prefix + "q_outer"] = Array::from(q_outer);
+  a[prefix + "q_inner"] = Array::from(q_inner);
+  a[prefix + "closing_direction"] = Array::from(closing);
+  a[prefix + "displacement"].attributes["units"] = "m";
+  a[prefix + "rotation"].attributes["units"] = "rad";
+  a[prefix + "q_final"].attributes["frame"] = "base pose in the object's final frame";
+  a[prefix + "closing_direction"].attributes["columns"] =
+      "independent coordinates (mimic followers left out)";
+  return table;
+}
+
+void write_validation_results(const std::filesystem::path& path, const GraspSet& grasps,
+                              const std::vector<GraspResult>& results, const SimScene& scene,
+                              const std::string& version) {
+  require_input(static_cast<Eigen::Index>(results.size()) == grasps.q.rows(),
+                "results: " + std::to_string(results.size()) + " results for " +
+                    std::to_string(grasps.q.rows()) + " grasps");
+  const HandModel& hand = scene.hand();
+  const Protocol& protocol = scene.protocol();
+  Table table = validation_table(results, hand, protocol);
+  table.arrays["q"] = Array::from(grasps.q);
+  table.string_attributes["joint_names"] = {hand.full_joint_names(), false};
+  table.string_attributes["independent_joint_names"] = {hand.independent_joint_names(), false};
+  table.set_attribute("hand", hand.name());
+  table.set_attribute("object", scene.object_name());
+  table.set_attribute("protocol", protocol.to_json());
+  table.set_attribute("protocol_name", protocol.name);
+  table.number_attributes["object_mass"] = scene.object_mass().mass;
+  table.number_attributes["object_volume"] = scene.object_mass().volume;
+  table.set_attribute("simulator", "MuJoCo 2.2.2");
+  table.set_attribute("dexsynth_version", version);
+  write_table(path, table);
 }
 
 }  // namespace dexsynth

@@ -1,5 +1,7 @@
 #include "dexsynth/solver/synthesis.h"
 
+#include "dexsynth/core/hash.h"
+
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -18,14 +20,6 @@ namespace dexsynth {
 namespace {
 
 constexpr double kDegree = M_PI / 180.0;
-
-/// SplitMix64: decorrelated per-grasp seeds from one run seed.
-std::uint64_t grasp_seed(std::uint64_t seed, std::uint64_t index) {
-  std::uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (index + 1);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 /// A unit vector within `cone` radians of `axis`, uniform over the spherical cap.
 Eigen::Vector3d jitter_direction(const Eigen::Vector3d& axis, double cone, Random& random) {
@@ -203,8 +197,8 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   int finished = 0;
 
   auto make_grasp = [&](int index) {
-    GraspResult& grasp = result.grasps[index];
-    grasp.seed = grasp_seed(options.seed, index);
+    SynthesizedGrasp& grasp = result.grasps[index];
+    grasp.seed = split_seed(options.seed, options.first_index + static_cast<std::uint64_t>(index));
     Random random(grasp.seed);
     HandData data(hand);
     Eigen::VectorXd q =

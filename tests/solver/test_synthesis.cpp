@@ -35,7 +35,7 @@ TEST(Synthesis, AllegroGraspsTouchTheSphereWithoutPenetrating) {
   const SynthesisResult result = synthesize(hand, object, options);
   ASSERT_EQ(result.grasps.size(), 12u);
   std::vector<double> distances, penetrations;
-  for (const GraspResult& grasp : result.grasps) {
+  for (const SynthesizedGrasp& grasp : result.grasps) {
     distances.push_back(grasp.max_contact_distance);
     penetrations.push_back(grasp.max_penetration);
     EXPECT_EQ(grasp.q_full.size(), 22);
@@ -75,7 +75,7 @@ TEST(Synthesis, PalmConeHolds) {
   const SynthesisResult result = synthesize(hand, object, options);
   const PalmFrame palm = estimate_palm_frame(hand);
   HandData data(hand);
-  for (const GraspResult& grasp : result.grasps) {
+  for (const SynthesizedGrasp& grasp : result.grasps) {
     forward_kinematics(hand, data, grasp.q_full);
     const Eigen::Vector3d a_W = data.X_WL[palm.link].linear() * palm.approach_P;
     EXPECT_GT(a_W.dot(Eigen::Vector3d(0, 0, -1)), std::cos(22.0 * M_PI / 180)) << a_W.transpose();

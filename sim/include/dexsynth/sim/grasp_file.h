@@ -36,7 +36,8 @@ void check_joint_names(const GraspSet& grasps, const HandModel& hand, const std:
 /// Writes a grasp file with `q`, `joint_names`, `hand` and `object`.
 void write_grasp_file(const std::filesystem::path& path, const GraspSet& grasps);
 
-/// A new HDF5 file (truncated if it exists) written dataset by dataset. Throws InputError when the file
+/// A new HDF5 file (truncated if it exists) written dataset by dataset; a name "group/name" creates the
+/// group. Throws InputError when the file
 /// cannot be created, std::runtime_error when HDF5 fails later.
 class Hdf5Writer {
  public:
@@ -48,6 +49,7 @@ class Hdf5Writer {
   void write(const std::string& name, const Eigen::MatrixXd& matrix);            ///< float64, rows x cols
   void write(const std::string& name, const std::vector<double>& values);        ///< float64, n
   void write(const std::string& name, const std::vector<std::int32_t>& values);  ///< int32, n
+  void write(const std::string& name, const std::vector<std::uint64_t>& values);  ///< uint64, n
   void write(const std::string& name, const Eigen::MatrixXi& matrix);            ///< int32, rows x cols
   void write_bool(const std::string& name, const std::vector<std::uint8_t>& values);  ///< uint8 0/1, n
   void write(const std::string& name, const std::vector<std::string>& values);  ///< vlen UTF-8 strings, n

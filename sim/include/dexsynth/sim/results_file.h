@@ -17,10 +17,16 @@
 #include <vector>
 
 #include "dexsynth/sim/grasp_file.h"
+#include "dexsynth/sim/hdf5_table.h"
 #include "dexsynth/sim/validator.h"
 
 namespace dexsynth {
 
+/// The per-grasp datasets above (all but q) as table arrays, each name prefixed by `prefix` ("paper/").
+Table validation_table(const std::vector<GraspResult>& results, const HandModel& hand,
+                       const Protocol& protocol, const std::string& prefix = "");
+
+/// Writes the results file (atomically).
 void write_validation_results(const std::filesystem::path& path, const GraspSet& grasps,
                               const std::vector<GraspResult>& results, const SimScene& scene,
                               const std::string& version = "");

@@ -59,6 +59,9 @@ enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
 struct SynthesisOptions {
   int num_grasps = 16;
   std::uint64_t seed = 0;
+  /// Grasp i takes its seed from (seed, first_index + i): a run split into chunks [first_index,
+  /// first_index + num_grasps) gives the same grasps as one run.
+  std::uint64_t first_index = 0;
   RefinementSolver solver = RefinementSolver::kNlopt;  ///< SLSQP by default: see docs/BENCHMARKS.md
   EnergyWeights weights;
   int candidates_per_finger = 24;
@@ -76,7 +79,7 @@ struct SynthesisOptions {
   int threads = 0;  ///< 0: TBB's default
 };
 
-struct GraspResult {
+struct SynthesizedGrasp {
   std::uint64_t seed = 0;
   Eigen::VectorXd q_full;             ///< the grasp (full joint vector, base pose included)
   double energy = 0.0;                ///< weighted total at the grasp
@@ -89,7 +92,7 @@ struct GraspResult {
 };
 
 struct SynthesisResult {
-  std::vector<GraspResult> grasps;
+  std::vector<SynthesizedGrasp> grasps;
   std::vector<std::string> term_names;
   double seconds = 0.0;
 };

@@ -1,0 +1,26 @@
+#pragma once
+// The protocol flags of `dexsynth validate|render|heuristic-grasps` and `dexsynth dataset filter`.
+
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "dexsynth/sim/protocol.h"
+#include "dexsynth/sim/validator.h"
+
+namespace dexsynth::cli {
+
+struct ProtocolArgs {
+  std::string protocol = "paper";
+  double density = -1.0, mass = -1.0;
+  std::vector<std::string> overrides;
+};
+
+/// Registers --protocol, --density, --mass, --override and a footer listing every preset's constants.
+void add_protocol_options(CLI::App* command, ProtocolArgs& args);
+Protocol make_protocol(const ProtocolArgs& args);
+/// The controller overrides; throws InputError naming a malformed --override.
+ValidateOptions make_validate_options(const ProtocolArgs& args);
+
+}  // namespace dexsynth::cli

@@ -1,0 +1,127 @@
+#include "synthesis_cli.h"
+
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include <unistd.h>
+
+#include "cli_parsing.h"
+#include "dexsynth/core/error.h"
+
+namespace dexsynth::cli {
+
+void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
+  command
+      ->add_option("--solver", args.solver,
+                   "Refinement: nlopt:ALGORITHM (e.g. nlopt:LD_SLSQP, nlopt:LD_LBFGS, "
+                   "nlopt:LN_BOBYQA), ipopt (Gauss-Newton Hessian) or explore-only")
+      ->capture_default_str();
+  command->add_option("--palm-direction", args.palm_direction,
+                      "Keep the palm facing x,y,z (world; e.g. 0,0,-1 for top-down grasps)");
+  command->add_option("--palm-cone", args.palm_cone, "Half-angle of the palm cone, degrees")
+      ->capture_default_str();
+  command->add_option("--table", args.table_height,
+                      "A table plane z = HEIGHT (m): no part of the hand below it");
+  command->add_option("--threads", args.threads, "Worker threads (0: all cores); results do not depend on it")
+      ->capture_default_str();
+  command->add_option("--explore-steps", args.explore_steps,
+                      "Annealing steps before refinement (default 200)");
+  command->add_option("--candidates", args.candidates, "Contact candidates per finger")
+      ->capture_default_str();
+  command
+      ->add_option(
+          "--distance", args.distance,
+          "Object distance query: default (analytic for procedural, cached grid for meshes), cached, "
+          "exact, analytic")
+      ->check(CLI::IsMember({"default", "cached", "exact", "analytic"}))
+      ->capture_default_str();
+  command->add_option("--ipopt-option", args.ipopt_options,
+                      "Passed to Ipopt as NAME=VALUE (numbers as numeric or integer options, else strings); "
+                      "repeatable, e.g. --ipopt-option mu_strategy=adaptive --ipopt-option max_iter=50");
+  command->add_flag("--link-penetration", args.link_penetration,
+                    "Also penalise self-penetration and object points inside the hand (convex hulls of the "
+                    "links' collision geometry)");
+}
+
+SynthesisOptions make_synthesis_options(const SynthesisArgs& args) {
+  SynthesisOptions options;
+  options.threads = args.threads;
+  options.candidates_per_finger = args.candidates;
+  if (args.explore_steps >= 0) options.explorer.steps = args.explore_steps;
+  options.link_penetration = args.link_penetration;
+  if (args.solver == "ipopt") {
+    options.solver = RefinementSolver::kIpopt;
+  } else if (args.solver == "explore-only") {
+    options.solver = RefinementSolver::kExploreOnly;
+  } else if (args.solver.rfind("nlopt:", 0) == 0) {
+    options.solver = RefinementSolver::kNlopt;
+    options.nlopt.algorithm = args.solver.substr(6);
+    check_nlopt_algorithm(options.nlopt.algorithm);
+  } else {
+    throw InputError("--solver: '" + args.solver + "' is not ipopt, nlopt:ALGORITHM or explore-only");
+  }
+  for (const std::string& item : args.ipopt_options) {
+    const size_t equal = item.find('=');
+    require_input(equal != std::string::npos && equal > 0,
+                  "--ipopt-option: expected NAME=VALUE, got '" + item + "'");
+    const std::string name = item.substr(0, equal), value = item.substr(equal + 1);
+    char* end = nullptr;
+    const long integer = std::strtol(value.c_str(), &end, 10);
+    if (!value.empty() && *end == '\0') {
+      options.ipopt.integer_options[name] = static_cast<int>(integer);
+      continue;
+    }
+    const double number = std::strtod(value.c_str(), &end);
+    if (!value.empty() && *end == '\0')
+      options.ipopt.numeric_options[name] = number;
+    else
+      options.ipopt.string_options[name] = value;
+  }
+  if (!args.palm_direction.empty())
+    options.palm = PalmConstraint{parse_vector3(args.palm_direction, "--palm-direction"), args.palm_cone};
+  if (std::isfinite(args.table_height))
+    options.table = TableConstraint{Eigen::Vector3d::UnitZ(), args.table_height};
+  return options;
+}
+
+ProgressLine::ProgressLine(std::string what, std::string unit, bool enabled)
+    : what_(std::move(what)),
+      unit_(std::move(unit)),
+      enabled_(enabled),
+      begin_(std::chrono::steady_clock::now()),
+      last_(begin_) {}
+
+void ProgressLine::update(long done, long total, const std::string& label) {
+  if (!enabled_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (first_done_ < 0) {
+    first_done_ = done;  // work found done at a resume does not count in the rate
+    begin_ = now;
+  }
+  if (done < total && now - last_ < std::chrono::milliseconds(200)) return;
+  last_ = now;
+  const double seconds = std::chrono::duration<double>(now - begin_).count();
+  const double rate = seconds > 0 ? (done - first_done_) / seconds : 0.0;
+  std::ostringstream line;
+  line << "\r" << what_ << ": " << done << "/" << total << " " << unit_ << ", " << std::fixed
+       << std::setprecision(1) << rate << " " << unit_ << "/s, ETA ";
+  if (rate > 0) {
+    const long eta = static_cast<long>((total - done) / rate);
+    line << eta / 3600 << "h" << std::setw(2) << std::setfill('0') << (eta / 60) % 60 << "m" << std::setw(2)
+         << eta % 60 << "s";
+  } else {
+    line << "?";
+  }
+  if (!label.empty()) line << "  " << label;
+  line << "    ";
+  std::cerr << line.str() << std::flush;
+}
+
+void ProgressLine::finish() {
+  if (enabled_ && first_done_ >= 0) std::cerr << "\n";
+}
+
+bool show_progress(bool quiet, bool forced) { return forced || (!quiet && isatty(STDERR_FILENO)); }
+
+}  // namespace dexsynth::cli

@@ -1,0 +1,49 @@
+#pragma once
+// The synthesis options of `dexsynth generate` and `dexsynth dataset build` (one set of flags, one
+// meaning), and the progress line of long commands.
+
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "dexsynth/solver/synthesis.h"
+
+namespace dexsynth::cli {
+
+struct SynthesisArgs {
+  std::string solver = "nlopt:LD_SLSQP", palm_direction, distance = "default";
+  int threads = 0, explore_steps = -1, candidates = 24;
+  double palm_cone = 30.0, table_height = NAN;
+  bool link_penetration = false;
+  std::vector<std::string> ipopt_options;
+};
+
+/// Registers --solver, --palm-direction, --palm-cone, --table, --threads, --explore-steps, --candidates,
+/// --distance, --ipopt-option, --link-penetration.
+void add_synthesis_options(CLI::App* command, SynthesisArgs& args);
+
+/// The SynthesisOptions the flags ask for (num_grasps and seed left to the caller); throws InputError
+/// naming the flag.
+SynthesisOptions make_synthesis_options(const SynthesisArgs& args);
+
+/// A progress line on stderr (only on a terminal unless `force`): done / total, rate, ETA, a label.
+class ProgressLine {
+ public:
+  ProgressLine(std::string what, std::string unit, bool enabled);
+  void update(long done, long total, const std::string& label = "");
+  void finish();
+
+ private:
+  std::string what_, unit_;
+  bool enabled_;
+  long first_done_ = -1;
+  std::chrono::steady_clock::time_point begin_, last_;
+};
+
+/// Whether progress should be shown: stderr is a terminal and --quiet was not given, or --progress was.
+bool show_progress(bool quiet, bool forced);
+
+}  // namespace dexsynth::cli

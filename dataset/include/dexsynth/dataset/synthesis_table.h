@@ -1,0 +1,39 @@
+#pragma once
+// What synthesis produces, as the per-grasp columns of a grasp file or dataset chunk (docs/FORMAT.md),
+// and the object as synthesis reads it. Shared by `dexsynth generate` and `dexsynth dataset build`.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "dexsynth/energies/object_model_field.h"
+#include "dexsynth/geometry/object_model.h"
+#include "dexsynth/sim/hdf5_table.h"
+#include "dexsynth/solver/synthesis.h"
+
+namespace dexsynth {
+
+/// Per grasp: q (n x num_full), seed (uint64), energy, energy_terms (n x terms, attribute term_names) and
+/// energy_<term> for each, explore_energy, max_contact_distance, max_penetration, solver_initial_energy,
+/// solver_final_energy, solver_iterations, solver_converged, solver_status, contacts
+/// (n x fingers, candidate index). Root attributes: joint_names, hand, term_names.
+Table synthesis_table(const HandModel& hand, const SynthesisResult& result);
+
+/// The options that decide the grasps (every weight, the explorer, initialiser, solver and constraints;
+/// not the thread count or num_grasps), as a JSON object text.
+std::string synthesis_options_json(const SynthesisOptions& options);
+
+/// An object loaded for synthesis: the model, its distance field and 4096 surface samples.
+struct SynthesisTarget {
+  std::unique_ptr<ObjectModel> model;
+  std::unique_ptr<ObjectModelField> field;
+  SurfaceSamples surface;
+  SynthesisObject view() const { return {*field, surface}; }
+};
+
+/// `source` is a mesh file or a procedural spec; `distance` is default|cached|exact|analytic; the
+/// surface samples come from `seed`. A non-empty `grid_file` caches the distance grid there.
+SynthesisTarget load_synthesis_target(const std::string& source, const std::string& distance,
+                                      std::uint64_t seed, const std::filesystem::path& grid_file = {});
+
+}  // namespace dexsynth

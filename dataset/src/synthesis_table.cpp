@@ -1,0 +1,141 @@
+#include "dexsynth/dataset/synthesis_table.h"
+
+#include <nlohmann/json.hpp>
+
+#include "dexsynth/core/error.h"
+#include "dexsynth/kinematics/hand_model.h"
+
+namespace dexsynth {
+
+Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
+  const int n = static_cast<int>(result.grasps.size());
+  const int num_terms = static_cast<int>(result.term_names.size());
+  Eigen::MatrixXd q(n, hand.num_full()), terms(n, num_terms);
+  Eigen::MatrixXi contacts(n, static_cast<int>(hand.finger_tips().size()));
+  // No solve times: they differ run to run, and the same seed must give the same bytes.
+  std::vector<double> energy, explore_energy, contact_distance, penetration, initial_energy, final_energy;
+  std::vector<std::int32_t> iterations, converged;
+  std::vector<std::uint64_t> seeds;
+  std::vector<std::string> status;
+  for (int i = 0; i < n; ++i) {
+    const SynthesizedGrasp& grasp = result.grasps[i];
+    q.row(i) = grasp.q_full.transpose();
+    for (int t = 0; t < num_terms; ++t) terms(i, t) = grasp.terms[t];
+    for (size_t f = 0; f < grasp.contacts.size(); ++f) contacts(i, static_cast<int>(f)) = grasp.contacts[f];
+    seeds.push_back(grasp.seed);
+    energy.push_back(grasp.energy);
+    explore_energy.push_back(grasp.explore_energy);
+    contact_distance.push_back(grasp.max_contact_distance);
+    penetration.push_back(grasp.max_penetration);
+    initial_energy.push_back(grasp.summary.initial_energy);
+    final_energy.push_back(grasp.summary.final_energy);
+    iterations.push_back(grasp.summary.iterations);
+    converged.push_back(grasp.summary.converged ? 1 : 0);
+    status.push_back(grasp.summary.status.empty() ? "explore-only" : grasp.summary.status);
+  }
+  Table table;
+  table.arrays["q"] = Array::from(q);
+  table.arrays["seed"] = Array::from(std::move(seeds));
+  table.arrays["energy"] = Array::from(std::move(energy));
+  Array& terms_array = table.arrays["energy_terms"] = Array::from(terms);
+  terms_array.attributes["term_names"] = nlohmann::json(result.term_names).dump();
+  for (int t = 0; t < num_terms; ++t)
+    table.arrays["energy_" + result.term_names[t]] =
+        Array::from(std::vector<double>(terms.col(t).data(), terms.col(t).data() + n));
+  table.arrays["explore_energy"] = Array::from(std::move(explore_energy));
+  table.arrays["max_contact_distance"] = Array::from(std::move(contact_distance));
+  table.arrays["max_contact_distance"].attributes["units"] = "m";
+  table.arrays["max_penetration"] = Array::from(std::move(penetration));
+  table.arrays["max_penetration"].attributes["units"] = "m";
+  table.arrays["solver_initial_energy"] = Array::from(std::move(initial_energy));
+  table.arrays["solver_final_energy"] = Array::from(std::move(final_energy));
+  table.arrays["solver_iterations"] = Array::from(std::move(iterations));
+  table.arrays["solver_converged"] = Array::from(std::move(converged));
+  table.arrays["solver_status"] = Array::from(std::move(status));
+  table.arrays["contacts"] = Array::from(contacts);
+  table.string_attributes["joint_names"] = {hand.full_joint_names(), false};
+  table.string_attributes["term_names"] = {result.term_names, false};
+  table.set_attribute("hand", hand.name());
+  return table;
+}
+
+std::string synthesis_options_json(const SynthesisOptions& options) {
+  const char* solver = options.solver == RefinementSolver::kIpopt   ? "ipopt"
+                       : options.solver == RefinementSolver::kNlopt ? "nlopt"
+                                                                    : "explore-only";
+  nlohmann::json ipopt = {{"max_iterations", options.ipopt.max_iterations},
+                          {"tolerance", options.ipopt.tolerance},
+                          {"string_options", options.ipopt.string_options},
+                          {"numeric_options", options.ipopt.numeric_options},
+                          {"integer_options", options.ipopt.integer_options}};
+  const EnergyWeights& w = options.weights;
+  nlohmann::json json = {{"solver", solver},
+                         {"nlopt_algorithm", options.nlopt.algorithm},
+                         {"nlopt_max_evaluations", options.nlopt.max_evaluations},
+                         {"ipopt", ipopt},
+                         {"candidates_per_finger", options.candidates_per_finger},
+                         {"link_penetration", options.link_penetration},
+                         {"weights",
+                          {{"force_closure", w.force_closure},
+                           {"contact_distance", w.contact_distance},
+                           {"hand_penetration", w.hand_penetration},
+                           {"joint_limits", w.joint_limits},
+                           {"palm_orientation", w.palm_orientation},
+                           {"table", w.table},
+                           {"self_penetration", w.self_penetration},
+                           {"object_in_hand", w.object_in_hand}}},
+                         {"initializer",
+                          {{"back_off_min", options.initializer.back_off_min},
+                           {"back_off_max", options.initializer.back_off_max},
+                           {"jitter_degrees", options.initializer.jitter_degrees},
+                           {"joint_sigma", options.initializer.joint_sigma}}},
+                         {"explorer",
+                          {{"steps", options.explorer.steps},
+                           {"step_size", options.explorer.step_size},
+                           {"step_decay", options.explorer.step_decay},
+                           {"step_decay_interval", options.explorer.step_decay_interval},
+                           {"temperature", options.explorer.temperature},
+                           {"temperature_decay", options.explorer.temperature_decay},
+                           {"temperature_decay_interval", options.explorer.temperature_decay_interval},
+                           {"switch_probability", options.explorer.switch_probability},
+                           {"noise", options.explorer.noise}}},
+                         {"palm", nullptr},
+                         {"table", nullptr}};
+  if (options.palm)
+    json["palm"] = {
+        {"direction",
+         {options.palm->direction_W.x(), options.palm->direction_W.y(), options.palm->direction_W.z()}},
+        {"cone_degrees", options.palm->cone_degrees}};
+  if (options.table)
+    json["table"] = {
+        {"normal", {options.table->normal_W.x(), options.table->normal_W.y(), options.table->normal_W.z()}},
+        {"offset", options.table->offset}};
+  return json.dump();
+}
+
+SynthesisTarget load_synthesis_target(const std::string& source, const std::string& distance,
+                                      std::uint64_t seed, const std::filesystem::path& grid_file) {
+  ObjectOptions object_options;
+  object_options.grid_file = grid_file;
+  const bool is_file = std::filesystem::exists(source);
+  const bool procedural = !is_file && source.find(':') != std::string::npos;
+  // A procedural shape's distance is analytic: its grid would be built for nothing.
+  if (procedural && (distance == "default" || distance == "analytic")) object_options.build_grid = false;
+  SynthesisTarget target;
+  target.model = std::make_unique<ObjectModel>(
+      procedural ? ObjectModel::procedural(ProceduralShape::parse(source), 64, object_options)
+                 : ObjectModel::from_mesh_file(source, object_options));
+  const DistanceMode mode =
+      distance == "default"  ? ObjectModelField::default_mode(*target.model)
+      : distance == "cached" ? DistanceMode::kCached
+      : distance == "exact"  ? DistanceMode::kExact
+      : distance == "analytic"
+          ? DistanceMode::kAnalytic
+          : throw InputError("distance mode '" + distance + "': expected default, cached, exact or analytic");
+  target.field = std::make_unique<ObjectModelField>(*target.model, mode);
+  Random surface_random(seed ^ 0x5eed5eedULL);
+  target.surface = target.model->sample_surface(4096, surface_random);
+  return target;
+}
+
+}  // namespace dexsynth

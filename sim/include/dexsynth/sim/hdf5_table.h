@@ -1,0 +1,82 @@
+#pragma once
+// A whole HDF5 file in memory, as named arrays and root attributes, for the dataset pipeline: chunk files
+// are read, concatenated row-wise, filtered by rows and written again without each step knowing every
+// column. Array names are full paths ("objects/name", "paper/success"); the writer creates the groups.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace dexsynth {
+
+/// One dataset: rank 1 (rows) or rank 2 (rows x cols), row-major, of one element type.
+struct Array {
+  enum class Type { kFloat64, kInt32, kUInt8, kUInt64, kString };
+  Type type = Type::kFloat64;
+  int rank = 1;
+  Eigen::Index rows = 0, cols = 1;
+  std::vector<double> f64;
+  std::vector<std::int32_t> i32;
+  std::vector<std::uint8_t> u8;
+  std::vector<std::uint64_t> u64;
+  std::vector<std::string> text;
+  std::map<std::string, std::string> attributes;  ///< string attributes of the dataset
+
+  static Array from(const Eigen::MatrixXd& matrix);  ///< float64, rank 2
+  static Array from(const Eigen::MatrixXi& matrix);  ///< int32, rank 2
+  static Array from(std::vector<double> values);
+  static Array from(std::vector<std::int32_t> values);
+  static Array from(std::vector<std::uint64_t> values);
+  static Array from(std::vector<std::string> values);
+  static Array bools(std::vector<std::uint8_t> values);
+
+  /// Numeric arrays as a rows x cols matrix of doubles; throws InputError for strings.
+  Eigen::MatrixXd matrix() const;
+  /// A new array of the given rows, in that order.
+  Array rows_at(const std::vector<Eigen::Index>& indices) const;
+  /// Appends the rows of `other`; throws InputError unless type, rank and cols agree.
+  void append(const Array& other, const std::string& name = "");
+  std::string type_name() const;
+};
+
+struct StringAttribute {
+  std::vector<std::string> values;
+  bool scalar = true;  ///< one value, stored as a scalar (else a 1-D list)
+};
+
+struct Table {
+  std::map<std::string, Array> arrays;
+  std::map<std::string, StringAttribute> string_attributes;  ///< of the root group
+  std::map<std::string, double> number_attributes;           ///< of the root group
+
+  bool has(const std::string& name) const { return arrays.count(name) > 0; }
+  /// The named array; throws InputError naming it and `where` when absent.
+  const Array& at(const std::string& name, const std::string& where = "") const;
+  /// A root string attribute's first value; throws InputError when absent.
+  const std::string& attribute(const std::string& name, const std::string& where = "") const;
+  void set_attribute(const std::string& name, std::string value) {
+    string_attributes[name] = {{std::move(value)}, true};
+  }
+};
+
+/// Every dataset (in every group) and the root attributes. Float datasets are read as float64, signed
+/// integers of up to 32 bits as int32, uint8 as uint8, 64-bit unsigned as uint64, strings (vlen or
+/// fixed) as strings. Throws InputError for a missing or unreadable file and other element types.
+Table read_table(const std::filesystem::path& path);
+
+/// Writes the table to `path` atomically: into a temporary file beside it, flushed to disk, then renamed,
+/// so a reader (or a run killed at any moment) sees the old file or the whole new one, never a part.
+/// Throws InputError when the folder is not writable, std::runtime_error when writing fails (a full disk);
+/// the temporary file is removed either way.
+void write_table(const std::filesystem::path& path, const Table& table);
+
+/// Writes `path` through `write(temporary)`, then fsyncs and renames it into place (see write_table).
+void write_atomically(const std::filesystem::path& path,
+                      const std::function<void(const std::filesystem::path&)>& write);
+
+}  // namespace dexsynth

@@ -1,0 +1,76 @@
+#pragma once
+// Small pieces of the HDF5 C API shared by the grasp files and the generic tables (private to sim/).
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <hdf5.h>
+
+#include "dexsynth/core/error.h"
+
+namespace dexsynth::hdf5_detail {
+
+// HDF5 prints its error stack to stderr by default; we report errors ourselves.
+inline void silence_hdf5() {
+  static bool done = false;
+  if (!done) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    done = true;
+  }
+}
+
+// Closes an HDF5 handle on scope exit.
+struct Handle {
+  hid_t id = -1;
+  herr_t (*closer)(hid_t) = nullptr;
+  Handle(hid_t value, herr_t (*close)(hid_t)) : id(value), closer(close) {}
+  ~Handle() {
+    if (id >= 0 && closer) closer(id);
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  operator hid_t() const { return id; }
+  bool ok() const { return id >= 0; }
+};
+
+inline void check(herr_t status, const std::string& what) {
+  if (status < 0) throw std::runtime_error("HDF5: " + what + " failed");
+}
+
+inline hid_t vlen_utf8() {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  return type;
+}
+
+// Reads a string or string-list attribute (vlen or fixed length).
+inline std::vector<std::string> read_strings(hid_t attribute) {
+  Handle type(H5Aget_type(attribute), H5Tclose);
+  Handle space(H5Aget_space(attribute), H5Sclose);
+  require_input(H5Tget_class(type) == H5T_STRING, "attribute is not a string");
+  const hssize_t count = std::max<hssize_t>(1, H5Sget_simple_extent_npoints(space));
+  std::vector<std::string> values;
+  if (H5Tis_variable_str(type) > 0) {
+    Handle memory(vlen_utf8(), H5Tclose);
+    std::vector<char*> buffer(count, nullptr);
+    check(H5Aread(attribute, memory, buffer.data()), "reading a string attribute");
+    for (char* s : buffer) values.emplace_back(s ? s : "");
+    Handle dataspace(H5Aget_space(attribute), H5Sclose);
+    H5Dvlen_reclaim(memory, dataspace, H5P_DEFAULT, buffer.data());
+  } else {
+    const size_t size = H5Tget_size(type);
+    std::vector<char> buffer(size * count + 1, '\0');
+    check(H5Aread(attribute, type, buffer.data()), "reading a string attribute");
+    for (hssize_t i = 0; i < count; ++i) {
+      std::string s(buffer.data() + i * size, size);
+      s.erase(s.find_last_not_of(std::string("\0 ", 2)) + 1);
+      values.push_back(s);
+    }
+  }
+  return values;
+}
+
+}  // namespace dexsynth::hdf5_detail

@@ -1,0 +1,372 @@
+#include "dexsynth/sim/hdf5_table.h"
+
+#include <atomic>
+#include <cstring>
+#include <system_error>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include "dexsynth/core/error.h"
+#include "dexsynth/sim/grasp_file.h"
+#include "hdf5_detail.h"
+
+namespace dexsynth {
+namespace {
+
+using namespace hdf5_detail;
+using RowMatrixXi = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+template <typename T>
+std::vector<T> pick(const std::vector<T>& values, Eigen::Index cols, const std::vector<Eigen::Index>& rows) {
+  std::vector<T> out;
+  if (values.empty()) return out;  // the storage of another element type
+  out.reserve(rows.size() * cols);
+  for (Eigen::Index row : rows)
+    for (Eigen::Index c = 0; c < cols; ++c) out.push_back(values[row * cols + c]);
+  return out;
+}
+
+template <typename T>
+void extend(std::vector<T>& values, const std::vector<T>& more) {
+  values.insert(values.end(), more.begin(), more.end());
+}
+
+Array read_array(hid_t file, const std::string& name, const std::string& where) {
+  Handle dataset(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
+  require_input(dataset.ok(), where + ": cannot open dataset '" + name + "'");
+  Handle type(H5Dget_type(dataset), H5Tclose);
+  Handle space(H5Dget_space(dataset), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  require_input(rank == 1 || rank == 2, where + ": dataset '" + name + "' has rank " + std::to_string(rank) +
+                                            " (tables hold rank 1 and 2 only)");
+  hsize_t dims[2] = {0, 1};
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  Array array;
+  array.rank = rank;
+  array.rows = static_cast<Eigen::Index>(dims[0]);
+  array.cols = rank == 2 ? static_cast<Eigen::Index>(dims[1]) : 1;
+  const size_t count = static_cast<size_t>(array.rows * array.cols);
+  const H5T_class_t type_class = H5Tget_class(type);
+  const size_t size = H5Tget_size(type);
+  auto read = [&](hid_t memory, void* buffer) {
+    if (count > 0)
+      check(H5Dread(dataset, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer), where + ": " + name);
+  };
+  if (type_class == H5T_FLOAT) {
+    array.type = Array::Type::kFloat64;
+    array.f64.resize(count);
+    read(H5T_NATIVE_DOUBLE, array.f64.data());
+  } else if (type_class == H5T_INTEGER && size == 1 && H5Tget_sign(type) == H5T_SGN_NONE) {
+    array.type = Array::Type::kUInt8;
+    array.u8.resize(count);
+    read(H5T_NATIVE_UINT8, array.u8.data());
+  } else if (type_class == H5T_INTEGER && size == 8 && H5Tget_sign(type) == H5T_SGN_NONE) {
+    array.type = Array::Type::kUInt64;
+    array.u64.resize(count);
+    read(H5T_NATIVE_UINT64, array.u64.data());
+  } else if (type_class == H5T_INTEGER && size <= 4) {
+    array.type = Array::Type::kInt32;
+    array.i32.resize(count);
+    read(H5T_NATIVE_INT32, array.i32.data());
+  } else if (type_class == H5T_STRING) {
+    array.type = Array::Type::kString;
+    if (H5Tis_variable_str(type) > 0) {
+      Handle memory(vlen_utf8(), H5Tclose);
+      std::vector<char*> buffer(count, nullptr);
+      read(memory, buffer.data());
+      for (char* s : buffer) array.text.emplace_back(s ? s : "");
+      if (count > 0) H5Dvlen_reclaim(memory, space, H5P_DEFAULT, buffer.data());
+    } else {
+      std::vector<char> buffer(size * count + 1, '\0');
+      read(type, buffer.data());
+      for (size_t i = 0; i < count; ++i) {
+        std::string s(buffer.data() + i * size, size);
+        s.erase(s.find_last_not_of(std::string("\0 ", 2)) + 1);
+        array.text.push_back(s);
+      }
+    }
+  } else {
+    throw InputError(where + ": dataset '" + name + "' has an element type tables do not hold (float, " +
+                     "int up to 32 bits, uint8, uint64, string)");
+  }
+  // String attributes of the dataset.
+  const int attributes = H5Aget_num_attrs(dataset);
+  for (int i = 0; i < attributes; ++i) {
+    Handle attribute(H5Aopen_by_idx(dataset, ".", H5_INDEX_NAME, H5_ITER_INC, i, H5P_DEFAULT, H5P_DEFAULT),
+                     H5Aclose);
+    if (!attribute.ok()) continue;
+    Handle attribute_type(H5Aget_type(attribute), H5Tclose);
+    if (H5Tget_class(attribute_type) != H5T_STRING) continue;
+    char attribute_name[256] = {0};
+    H5Aget_name(attribute, sizeof attribute_name - 1, attribute_name);
+    const std::vector<std::string> values = read_strings(attribute);
+    array.attributes[attribute_name] = values.empty() ? "" : values.front();
+  }
+  return array;
+}
+
+herr_t collect_dataset(hid_t group, const char* name, const H5L_info_t*, void* names) {
+  const hid_t object = H5Oopen(group, name, H5P_DEFAULT);
+  if (object >= 0) {
+    if (H5Iget_type(object) == H5I_DATASET) static_cast<std::vector<std::string>*>(names)->push_back(name);
+    H5Oclose(object);
+  }
+  return 0;
+}
+
+herr_t collect_attribute(hid_t location, const char* name, const H5A_info_t*, void* table_pointer) {
+  auto& table = *static_cast<Table*>(table_pointer);
+  Handle attribute(H5Aopen(location, name, H5P_DEFAULT), H5Aclose);
+  if (!attribute.ok()) return 0;
+  Handle type(H5Aget_type(attribute), H5Tclose);
+  Handle space(H5Aget_space(attribute), H5Sclose);
+  const bool scalar = H5Sget_simple_extent_type(space) == H5S_SCALAR;
+  if (H5Tget_class(type) == H5T_STRING) {
+    table.string_attributes[name] = {read_strings(attribute), scalar};
+  } else if ((H5Tget_class(type) == H5T_FLOAT || H5Tget_class(type) == H5T_INTEGER) && scalar) {
+    double value = 0.0;
+    check(H5Aread(attribute, H5T_NATIVE_DOUBLE, &value), std::string("reading attribute ") + name);
+    table.number_attributes[name] = value;
+  }
+  return 0;
+}
+
+}  // namespace
+
+Array Array::from(const Eigen::MatrixXd& matrix) {
+  Array array;
+  array.rank = 2;
+  array.rows = matrix.rows();
+  array.cols = matrix.cols();
+  const RowMatrixXd rows = matrix;
+  array.f64.assign(rows.data(), rows.data() + rows.size());
+  return array;
+}
+
+Array Array::from(const Eigen::MatrixXi& matrix) {
+  Array array;
+  array.type = Type::kInt32;
+  array.rank = 2;
+  array.rows = matrix.rows();
+  array.cols = matrix.cols();
+  const RowMatrixXi rows = matrix;
+  array.i32.assign(rows.data(), rows.data() + rows.size());
+  return array;
+}
+
+Array Array::from(std::vector<double> values) {
+  Array array;
+  array.rows = static_cast<Eigen::Index>(values.size());
+  array.f64 = std::move(values);
+  return array;
+}
+
+Array Array::from(std::vector<std::int32_t> values) {
+  Array array;
+  array.type = Type::kInt32;
+  array.rows = static_cast<Eigen::Index>(values.size());
+  array.i32 = std::move(values);
+  return array;
+}
+
+Array Array::from(std::vector<std::uint64_t> values) {
+  Array array;
+  array.type = Type::kUInt64;
+  array.rows = static_cast<Eigen::Index>(values.size());
+  array.u64 = std::move(values);
+  return array;
+}
+
+Array Array::from(std::vector<std::string> values) {
+  Array array;
+  array.type = Type::kString;
+  array.rows = static_cast<Eigen::Index>(values.size());
+  array.text = std::move(values);
+  return array;
+}
+
+Array Array::bools(std::vector<std::uint8_t> values) {
+  Array array;
+  array.type = Type::kUInt8;
+  array.rows = static_cast<Eigen::Index>(values.size());
+  array.u8 = std::move(values);
+  return array;
+}
+
+std::string Array::type_name() const {
+  switch (type) {
+    case Type::kFloat64:
+      return "float64";
+    case Type::kInt32:
+      return "int32";
+    case Type::kUInt8:
+      return "uint8";
+    case Type::kUInt64:
+      return "uint64";
+    case Type::kString:
+      return "string";
+  }
+  return "?";
+}
+
+Eigen::MatrixXd Array::matrix() const {
+  Eigen::MatrixXd out(rows, cols);
+  for (Eigen::Index r = 0; r < rows; ++r)
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      const size_t i = static_cast<size_t>(r * cols + c);
+      switch (type) {
+        case Type::kFloat64:
+          out(r, c) = f64[i];
+          break;
+        case Type::kInt32:
+          out(r, c) = i32[i];
+          break;
+        case Type::kUInt8:
+          out(r, c) = u8[i];
+          break;
+        case Type::kUInt64:
+          out(r, c) = static_cast<double>(u64[i]);
+          break;
+        case Type::kString:
+          throw InputError("a string array has no numeric matrix");
+      }
+    }
+  return out;
+}
+
+Array Array::rows_at(const std::vector<Eigen::Index>& indices) const {
+  Array out = *this;
+  for (Eigen::Index row : indices)
+    require_input(row >= 0 && row < rows,
+                  "row " + std::to_string(row) + " of an array of " + std::to_string(rows) + " rows");
+  out.rows = static_cast<Eigen::Index>(indices.size());
+  out.f64 = pick(f64, cols, indices);
+  out.i32 = pick(i32, cols, indices);
+  out.u8 = pick(u8, cols, indices);
+  out.u64 = pick(u64, cols, indices);
+  out.text = pick(text, cols, indices);
+  return out;
+}
+
+void Array::append(const Array& other, const std::string& name) {
+  require_input(type == other.type && rank == other.rank && (cols == other.cols || other.rows == 0),
+                "array '" + name + "': cannot append " + other.type_name() + " rank " +
+                    std::to_string(other.rank) + " x " + std::to_string(other.cols) + " to " + type_name() +
+                    " rank " + std::to_string(rank) + " x " + std::to_string(cols));
+  rows += other.rows;
+  extend(f64, other.f64);
+  extend(i32, other.i32);
+  extend(u8, other.u8);
+  extend(u64, other.u64);
+  extend(text, other.text);
+}
+
+const Array& Table::at(const std::string& name, const std::string& where) const {
+  const auto found = arrays.find(name);
+  require_input(found != arrays.end(), (where.empty() ? "" : where + ": ") + "no dataset '" + name + "'");
+  return found->second;
+}
+
+const std::string& Table::attribute(const std::string& name, const std::string& where) const {
+  const auto found = string_attributes.find(name);
+  require_input(found != string_attributes.end() && !found->second.values.empty(),
+                (where.empty() ? "" : where + ": ") + "no string attribute '" + name + "'");
+  return found->second.values.front();
+}
+
+Table read_table(const std::filesystem::path& path) {
+  silence_hdf5();
+  const std::string where = "'" + path.string() + "'";
+  require_input(std::filesystem::exists(path), where + ": no such file");
+  Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  require_input(file.ok(), where + ": not an HDF5 file (or truncated)");
+  std::vector<std::string> names;
+  check(H5Lvisit(file, H5_INDEX_NAME, H5_ITER_INC, collect_dataset, &names), where + ": listing datasets");
+  Table table;
+  for (const std::string& name : names) table.arrays[name] = read_array(file, name, where);
+  hsize_t index = 0;
+  check(H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_INC, &index, collect_attribute, &table),
+        where + ": reading attributes");
+  return table;
+}
+
+void write_atomically(const std::filesystem::path& path,
+                      const std::function<void(const std::filesystem::path&)>& write) {
+  static std::atomic<int> counter{0};
+  std::filesystem::path temporary = path;
+  temporary += ".tmp-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+  try {
+    write(temporary);
+    const int descriptor = ::open(temporary.c_str(), O_RDONLY);
+    if (descriptor < 0 || ::fsync(descriptor) != 0) {
+      const std::string reason = std::strerror(errno);
+      if (descriptor >= 0) ::close(descriptor);
+      throw std::runtime_error("'" + temporary.string() + "': flushing to disk failed: " + reason);
+    }
+    ::close(descriptor);
+    std::error_code error;
+    std::filesystem::rename(temporary, path, error);
+    if (error)
+      throw std::runtime_error("renaming '" + temporary.string() + "' to '" + path.string() +
+                               "' failed: " + error.message());
+  } catch (...) {
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
+    throw;
+  }
+  // The rename itself reaches the disk with the folder.
+  const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : ".";
+  const int descriptor = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY);
+  if (descriptor >= 0) {
+    ::fsync(descriptor);
+    ::close(descriptor);
+  }
+}
+
+void write_table(const std::filesystem::path& path, const Table& table) {
+  write_atomically(path, [&](const std::filesystem::path& temporary) {
+    Hdf5Writer writer(temporary);
+    for (const auto& [name, array] : table.arrays) {
+      if (array.rank == 2) {
+        if (array.type == Array::Type::kFloat64)
+          writer.write(
+              name, Eigen::MatrixXd(Eigen::Map<const RowMatrixXd>(array.f64.data(), array.rows, array.cols)));
+        else if (array.type == Array::Type::kInt32)
+          writer.write(
+              name, Eigen::MatrixXi(Eigen::Map<const RowMatrixXi>(array.i32.data(), array.rows, array.cols)));
+        else
+          throw InputError("array '" + name + "': rank 2 " + array.type_name() + " is not written by tables");
+      } else {
+        switch (array.type) {
+          case Array::Type::kFloat64:
+            writer.write(name, array.f64);
+            break;
+          case Array::Type::kInt32:
+            writer.write(name, array.i32);
+            break;
+          case Array::Type::kUInt8:
+            writer.write_bool(name, array.u8);
+            break;
+          case Array::Type::kUInt64:
+            writer.write(name, array.u64);
+            break;
+          case Array::Type::kString:
+            writer.write(name, array.text);
+            break;
+        }
+      }
+      for (const auto& [key, value] : array.attributes) writer.dataset_attribute(name, key, value);
+    }
+    for (const auto& [name, attribute] : table.string_attributes) {
+      if (attribute.scalar && attribute.values.size() == 1)
+        writer.attribute(name, attribute.values.front());
+      else
+        writer.attribute(name, attribute.values);
+    }
+    for (const auto& [name, value] : table.number_attributes) writer.attribute(name, value);
+    writer.close();
+  });
+}
+
+}  // namespace dexsynth
