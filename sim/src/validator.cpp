@@ -193,7 +193,15 @@ Eigen::Vector3d xyz_angles(const Eigen::Matrix3d& R, const Eigen::Vector3d& near
 SimData::SimData(const SimScene& scene) : scene_(&scene), data_(mj_makeData(scene.model())) {
   if (!data_) throw std::runtime_error("MuJoCo: mj_makeData failed");
 }
-SimData::~SimData() { mj_deleteData(data_); }
+SimData::~SimData() {
+  mj_deleteData(data_);
+  if (closed_) mj_deleteData(closed_);
+}
+mjData_* SimData::closed() {
+  if (!closed_) closed_ = mj_makeData(scene_->model());
+  if (!closed_) throw std::runtime_error("MuJoCo: mj_makeData failed");
+  return closed_;
+}
 
 FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,
                           const ValidateOptions& options) {
@@ -276,22 +284,31 @@ FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::Vec
       const int checks =
           std::max(1, static_cast<int>(std::lround(p.force_time * 1.0 / (per_check * p.timestep))));
       for (size_t k = 0; k < directions && ok; ++k) {
-        run.reset();
-        run.set_configuration(r.q_outer);
-        run.set_base_target(q_full);
-        run.set_force({0, 0, 0}, 0.0);
-        for (int j = 1; j <= p.interpolation_points && ok; ++j) {
-          const double t = static_cast<double>(j) / p.interpolation_points;
-          run.set_targets(r.q_outer + t * (q_full - r.q_outer));
-          ok = run.advance(per_point_1, r);
+        // Every direction starts from a fresh reset and the same closing, which MuJoCo (deterministic)
+        // reproduces bit for bit: simulate it once and restore the whole mjData (state, warm start,
+        // warning counters) for the other directions.
+        if (k > 0 && options.reuse_closing) {
+          mj_copyData(data.get(), scene.model(), data.closed());
+        } else {
+          run.reset();
+          run.set_configuration(r.q_outer);
+          run.set_base_target(q_full);
+          run.set_force({0, 0, 0}, 0.0);
+          for (int j = 1; j <= p.interpolation_points && ok; ++j) {
+            const double t = static_cast<double>(j) / p.interpolation_points;
+            run.set_targets(r.q_outer + t * (q_full - r.q_outer));
+            ok = run.advance(per_point_1, r);
+          }
+          for (int j = 1; j <= p.interpolation_points && ok; ++j) {
+            const double t = static_cast<double>(j) / p.interpolation_points;
+            run.set_targets(q_full + t * (r.q_inner - q_full));
+            ok = run.advance(per_point_2, r);
+          }
+          if (!ok) break;
+          if (k == 0) std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
+          if (k == 0 && directions > 1 && options.reuse_closing)
+            mj_copyData(data.closed(), scene.model(), data.get());
         }
-        for (int j = 1; j <= p.interpolation_points && ok; ++j) {
-          const double t = static_cast<double>(j) / p.interpolation_points;
-          run.set_targets(q_full + t * (r.q_inner - q_full));
-          ok = run.advance(per_point_2, r);
-        }
-        if (!ok) break;
-        if (k == 0) std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
         run.set_force(p.directions[k], force);
         bool held = true;
         for (int c = 0; c < checks && ok; ++c) {

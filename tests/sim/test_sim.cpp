@@ -14,6 +14,7 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/random.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
+#include "dexsynth/sim/closing.h"
 #include "dexsynth/sim/validator.h"
 #include "sim_fixtures.h"
 #include "test_support.h"
@@ -328,6 +329,41 @@ TEST(StrictHold, EveryHandsRootAndPalmStayAtTheirTargetsUnderLoad) {
       EXPECT_LT(turned, 0.5 * std::numbers::pi / 180) << label << " direction " << direction;
     }
   }
+}
+
+// The strict protocol closes once and restores that state for each direction: the same bits as closing
+// again from a fresh reset per direction, on held and dropped grasps of a real hand.
+TEST(StrictClosingReuse, GivesTheSameBitsAsClosingAgainPerDirection) {
+  const HandModel hand =
+      HandModel::from_urdf(testing::shared_assets() / "hands/allegro_hand/allegro_hand_left.urdf");
+  const SimObject object =
+      load_sim_object((testing::shared_assets() / "objects/contactdb/spheremedium").string());
+  const SimScene scene = SimScene::build(hand, object, Protocol::strict());
+  Random random(2024);
+  Eigen::MatrixXd Q(4, hand.num_full());
+  for (int g = 0; g < Q.rows(); ++g) {
+    const Eigen::Vector3d angles(random.uniform(-3.1, 3.1), random.uniform(-1.5, 1.5),
+                                 random.uniform(-3.1, 3.1));
+    Q.row(g) = place_and_close(scene, hand.canonical_full_configuration(), angles).transpose();
+  }
+  ValidateOptions again, reuse;
+  again.reuse_closing = false;
+  again.run_all_directions = reuse.run_all_directions = true;
+  const std::vector<GraspResult> a = validate_batch(scene, Q, again, 1),
+                                 b = validate_batch(scene, Q, reuse, 1);
+  int held = 0;
+  for (int g = 0; g < Q.rows(); ++g) {
+    held += a[g].success;
+    EXPECT_EQ(a[g].success, b[g].success);
+    EXPECT_EQ(a[g].failure, b[g].failure);
+    EXPECT_EQ(a[g].displacement, b[g].displacement);  // bitwise
+    EXPECT_EQ(a[g].rotation, b[g].rotation);
+    EXPECT_TRUE((a[g].q_final.array() == b[g].q_final.array()).all());
+    EXPECT_EQ(a[g].contacts_after_closing, b[g].contacts_after_closing);
+    EXPECT_EQ(a[g].warnings, b[g].warnings);
+    for (double d : a[g].displacement) EXPECT_FALSE(std::isnan(d));  // all six directions ran
+  }
+  std::cout << held << " of " << Q.rows() << " held\n";
 }
 
 TEST_F(DemoHandSim, WrongSizedQIsAnInputError) {

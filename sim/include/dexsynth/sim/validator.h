@@ -21,6 +21,10 @@ struct ValidateOptions {
   /// Strict protocol: keep testing the remaining directions after one fails (diagnostics); off, the
   /// test stops at the first failure as DexGraspBench does, and untested directions read NaN.
   bool run_all_directions = false;
+  /// Strict protocol: simulate the closing once and restore its final mjData for every direction (the
+  /// same bits as closing again from a fresh reset, which MuJoCo reproduces exactly); off, close anew per
+  /// direction. Results are identical either way (tested); on is faster.
+  bool reuse_closing = true;
 };
 
 struct GraspResult {
@@ -53,10 +57,13 @@ class SimData {
   SimData(const SimData&) = delete;
   SimData& operator=(const SimData&) = delete;
   mjData_* get() const { return data_; }
+  /// A second mjData, made on first use: the strict protocol keeps the state after closing in it.
+  mjData_* closed();
 
  private:
   const SimScene* scene_;
   mjData_* data_;
+  mjData_* closed_ = nullptr;
 };
 
 /// Tests one grasp (q_full, size num_full, object frame = world). `data` is reset first, so the result
