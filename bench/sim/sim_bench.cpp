@@ -66,11 +66,14 @@ Fixture& fixture(const std::string& label, const std::string& protocol) {
   return *f;
 }
 
-void BM_Validate(benchmark::State& state, const std::string& hand, const std::string& protocol) {
+void BM_Validate(benchmark::State& state, const std::string& hand, const std::string& protocol,
+                 bool reuse_closing) {
   Fixture& f = fixture(hand, protocol);
+  ValidateOptions options;
+  options.reuse_closing = reuse_closing;
   size_t next = 0;
   for (auto _ : state) {
-    const GraspResult r = validate_grasp(*f.scene, *f.data, f.grasps[next]);
+    const GraspResult r = validate_grasp(*f.scene, *f.data, f.grasps[next], options);
     benchmark::DoNotOptimize(r.success);
     next = (next + 1) % f.grasps.size();
   }
@@ -80,12 +83,15 @@ void BM_Validate(benchmark::State& state, const std::string& hand, const std::st
 
 void register_all() {
   for (const char* hand : {"demo", "allegro", "shadow", "leap", "barrett", "inspire"})
-    for (const char* protocol : {"paper", "strict"})
+    for (const char* protocol : {"paper", "strict", "strict_close_per_direction"}) {
+      // strict_close_per_direction: strict with ValidateOptions::reuse_closing off (the same results).
+      const std::string preset = std::string(protocol).substr(0, std::string(protocol).find('_'));
       benchmark::RegisterBenchmark((std::string("Validate/") + hand + "/" + protocol).c_str(), BM_Validate,
-                                   std::string(hand), std::string(protocol))
+                                   std::string(hand), preset, preset == protocol)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(8)
           ->MeasureProcessCPUTime();
+    }
 }
 
 }  // namespace
