@@ -20,7 +20,9 @@ option(DEXSYNTH_BUILD_TESTS "Build the unit tests" ON)
 option(DEXSYNTH_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
 # The heavy optional parts stay behind these options so the core builds and tests without them. Those not
 # written yet say so when turned on instead of silently building nothing.
-option(DEXSYNTH_WITH_MPI "dataset build under mpirun: ranks split the work, rank 0 merges (Open MPI)" OFF)
+# MPI is on when Open MPI is installed (scripts/install-deps.sh installs it), like rendering in sim/.
+find_package(MPI QUIET COMPONENTS CXX)
+option(DEXSYNTH_WITH_MPI "dataset build under mpirun: ranks split the work, rank 0 merges (Open MPI)" ${MPI_CXX_FOUND})
 option(DEXSYNTH_WITH_PYTHON "Build the pybind11 module" OFF)
 option(DEXSYNTH_WITH_TORCH "Build the libtorch-based learned initialiser" OFF)
 foreach(optional_part PYTHON TORCH)

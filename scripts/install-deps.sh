@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages dexsynth needs. Idempotent; run as root (or with sudo) on Debian 12.
-# Usage: scripts/install-deps.sh [--optional]   (--optional adds MPI and plotting; OSMesa + libpng are
-# required because `dexsynth render` is built by default when they are found)
+# Usage: scripts/install-deps.sh [--optional]   (--optional adds plotting and PyTorch for
+# `dataset export --format dro`; OSMesa + libpng and Open MPI are installed because `dexsynth render` and
+# `dataset build` under mpirun are built by default when they are found)
 set -euo pipefail
 
 packages=(
@@ -14,9 +15,10 @@ packages=(
   coinor-libipopt-dev libnlopt-cxx-dev libhdf5-dev
   pybind11-dev python3-dev python3-numpy python3-h5py
   libgtest-dev libgmock-dev libbenchmark-dev
+  libopenmpi-dev openmpi-bin
 )
 if [[ "${1:-}" == "--optional" ]]; then
-  packages+=(libopenmpi-dev openmpi-bin python3-matplotlib)
+  packages+=(python3-matplotlib python3-torch)
 fi
 
 missing=()

@@ -21,6 +21,7 @@ add_subdirectory(kinematics)
 add_subdirectory(energies)
 add_subdirectory(solver)
 add_subdirectory(sim)
+add_subdirectory(dataset)
 
 # A user's project finds the installed package and links the modules (tests/consumer).
 add_test(NAME install_and_consume

@@ -30,6 +30,13 @@ ObjectSource mesh_object(const fs::path& mesh, const std::string& collection) {
   return {safe(collection) + "+" + safe(mesh.stem().string()), absolute.string()};
 }
 
+// The folder holding the object folder NAME/ of NAME.ext (contactdb for contactdb/apple/apple.stl), else
+// the folder holding the mesh.
+std::string collection_of(const fs::path& mesh) {
+  const fs::path folder = fs::absolute(mesh).lexically_normal().parent_path();
+  return (folder.filename() == mesh.stem() ? folder.parent_path() : folder).filename().string();
+}
+
 ObjectSource procedural_object(const std::string& spec) {
   ProceduralShape::parse(spec);  // refuses a bad spec here, naming it
   return {"builtin+" + safe(spec), spec};
@@ -50,15 +57,7 @@ std::vector<ObjectSource> folder_objects(const fs::path& folder) {
   }
   std::sort(meshes.begin(), meshes.end());
   std::vector<ObjectSource> objects;
-  for (const fs::path& mesh : meshes) {
-    const bool in_object_folder =
-        mesh.parent_path().filename() == mesh.stem() && mesh.parent_path() != folder;
-    const fs::path holder = in_object_folder ? mesh.parent_path().parent_path() : mesh.parent_path();
-    std::string collection = fs::absolute(holder).lexically_normal().filename().string();
-    if (collection.empty())
-      collection = fs::absolute(holder).lexically_normal().parent_path().filename().string();
-    objects.push_back(mesh_object(mesh, collection));
-  }
+  for (const fs::path& mesh : meshes) objects.push_back(mesh_object(mesh, collection_of(mesh)));
   require_input(!objects.empty(),
                 "--objects '" + folder.string() +
                     "': no object in this folder (expected NAME/NAME.stl|obj|ply or mesh files)");
@@ -139,11 +138,7 @@ std::vector<ObjectSource> resolve_objects(const std::string& argument) {
   const fs::path path(argument);
   if (fs::is_directory(path)) return folder_objects(path);
   if (fs::is_regular_file(path)) {
-    if (is_mesh(path)) {
-      const fs::path holder = path.parent_path().filename() == path.stem() ? path.parent_path().parent_path()
-                                                                           : path.parent_path();
-      return {mesh_object(path, fs::absolute(holder).lexically_normal().filename().string())};
-    }
+    if (is_mesh(path)) return {mesh_object(path, collection_of(path))};
     return list_objects(path);
   }
   if (argument.find(':') != std::string::npos) return {procedural_object(argument)};

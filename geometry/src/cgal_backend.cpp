@@ -67,21 +67,37 @@ TriangleMesh convex_hull(const Points3& points) {
     input.emplace_back(points(i, 0), points(i, 1), points(i, 2));
   CGAL::Surface_mesh<Point> hull;
   CGAL::convex_hull_3(input.begin(), input.end(), hull);
-  TriangleMesh out;
-  out.vertices.resize(hull.number_of_vertices(), 3);
-  std::vector<int> index(hull.num_vertices(), -1);
-  int next = 0;
-  for (auto v : hull.vertices()) {
+  // The hull's vertex and face order follows memory addresses inside CGAL, so it changes from call to
+  // call; MuJoCo's collisions depend on vertex order. Sorted vertices and faces make the same points
+  // give the same mesh in every process.
+  std::vector<CGAL::Surface_mesh<Point>::Vertex_index> vertices(hull.vertices().begin(),
+                                                                hull.vertices().end());
+  auto coordinates = [&](CGAL::Surface_mesh<Point>::Vertex_index v) {
     const Point& p = hull.point(v);
-    out.vertices.row(next) = Eigen::Vector3d(p.x(), p.y(), p.z());
-    index[v.idx()] = next++;
+    return std::array<double, 3>{p.x(), p.y(), p.z()};
+  };
+  std::sort(vertices.begin(), vertices.end(),
+            [&](auto a, auto b) { return coordinates(a) < coordinates(b); });
+  TriangleMesh out;
+  out.vertices.resize(static_cast<Eigen::Index>(vertices.size()), 3);
+  std::vector<int> index(hull.num_vertices(), -1);
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    const std::array<double, 3> p = coordinates(vertices[i]);
+    out.vertices.row(static_cast<Eigen::Index>(i)) = Eigen::Vector3d(p[0], p[1], p[2]);
+    index[vertices[i].idx()] = static_cast<int>(i);
   }
   std::vector<std::array<int, 3>> faces;
   for (auto f : hull.faces()) {
     std::vector<int> polygon;
     for (auto v : CGAL::vertices_around_face(hull.halfedge(f), hull)) polygon.push_back(index[v.idx()]);
-    for (size_t k = 1; k + 1 < polygon.size(); ++k) faces.push_back({polygon[0], polygon[k], polygon[k + 1]});
+    for (size_t k = 1; k + 1 < polygon.size(); ++k) {
+      std::array<int, 3> face{polygon[0], polygon[k], polygon[k + 1]};
+      // Smallest index first, orientation kept.
+      std::rotate(face.begin(), std::min_element(face.begin(), face.end()), face.end());
+      faces.push_back(face);
+    }
   }
+  std::sort(faces.begin(), faces.end());
   out.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
   for (size_t f = 0; f < faces.size(); ++f)
     out.faces.row(static_cast<Eigen::Index>(f)) << faces[f][0], faces[f][1], faces[f][2];
