@@ -146,6 +146,7 @@ void add_dataset_commands(CLI::App& app) {
   struct FilterArgs {
     std::string in, out, hand, shard, keep = "filter";
     int part_size = 250, threads = 0;
+    long max_per_object = 0;
     bool all_directions = false, quiet = false, progress = false;
     ProtocolArgs protocol;
   };
@@ -163,6 +164,10 @@ void add_dataset_commands(CLI::App& app) {
       ->capture_default_str();
   filter->add_option("--hand", f->hand, "Hand URDF (default: the dataset's hand_urdf attribute)");
   filter->add_option("--part-size", f->part_size, "Grasps per part file")->capture_default_str();
+  filter
+      ->add_option("--max-per-object", f->max_per_object,
+                   "Test only the first K grasps of each object (a sample; 0: all)")
+      ->capture_default_str();
   filter->add_option("--shard", f->shard, "Do only shard i of N of the parts");
   filter->add_option("--threads", f->threads, "Worker threads (0: all cores); results do not depend on it");
   filter->add_flag("--all-directions", f->all_directions,
@@ -176,6 +181,7 @@ void add_dataset_commands(CLI::App& app) {
     options.validate.run_all_directions = f->all_directions;
     options.keep = parse_keep_rows(f->keep);
     options.part_size = f->part_size;
+    options.max_per_object = f->max_per_object;
     options.hand_urdf = f->hand;
     options.threads = f->threads;
     bool under_mpi = false;

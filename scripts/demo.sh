@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
-# The main job on the built-in demo hand and object: installs what is missing, builds, generates grasps,
-# tests them in simulation (the paper's protocol) and writes the dataset to out/demo/.
+# The main job on the built-in demo hand and objects: installs what is missing, builds, generates grasps
+# (dataset build), tests them in simulation under the paper's protocol and keeps those that hold
+# (dataset filter), and prints the statistics. Writes out/demo/; running it again resumes (or reuses) it.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/install-deps.sh"
 "$root/scripts/build.sh"
 dexsynth="$root/build/apps/dexsynth"
 hand="$root/assets/demo_hand/demo_hand.urdf"
-object="cylinder:0.025,0.08"  # procedural: generated in code, radius 2.5 cm, length 8 cm
 out="$root/out/demo"
-mkdir -p "$out"
 "$dexsynth" hand info "$hand"
-"$dexsynth" generate --hand "$hand" --object "$object" -n 32 --seed 0 --out "$out/grasps.h5"
-"$dexsynth" validate --hand "$hand" --object "$object" --protocol paper --in "$out/grasps.h5" \
-  --out "$out/dataset.h5"
-echo "demo: grasps in $out/grasps.h5, simulated and filtered dataset in $out/dataset.h5"
+# Procedural objects, generated in code: a cylinder (radius 2.5 cm, length 8 cm) and two built-in spheres.
+"$dexsynth" dataset build --hand "$hand" --objects cylinder:0.025,0.08 --objects builtin:2 \
+  --grasps-per-object 32 --seed 0 --out "$out"
+"$dexsynth" dataset filter --in "$out/grasps.h5" --protocol paper --out "$out/dataset.h5"
+"$dexsynth" dataset stats "$out/dataset.h5"
+echo "demo: grasps in $out/grasps.h5, simulated and filtered dataset in $out/dataset.h5 (docs/FORMAT.md)"

@@ -46,7 +46,10 @@ FilterInput read_input(const fs::path& input, const FilterOptions& options) {
     require_input(o >= 0 && o < static_cast<int>(in.object_names.size()),
                   where + ": row " + std::to_string(r) + " has object_index " + std::to_string(o) +
                       ", the table has " + std::to_string(in.object_names.size()) + " objects");
-    in.rows_of_object[o].push_back(r);
+    // Beyond max_per_object an object's rows are not tested (a sample: grasp order carries no bias).
+    if (options.max_per_object <= 0 ||
+        static_cast<long>(in.rows_of_object[o].size()) < options.max_per_object)
+      in.rows_of_object[o].push_back(r);
   }
   in.hand_urdf =
       !options.hand_urdf.empty() ? options.hand_urdf.string() : in.table.attribute("hand_urdf", where);
@@ -84,6 +87,7 @@ nlohmann::json settings_json(const fs::path& input, const FilterInput& in, const
           {"run_all_directions", options.validate.run_all_directions},
           {"overrides", overrides},
           {"part_size", options.part_size},
+          {"max_per_object", options.max_per_object},
           {"version", DEXSYNTH_VERSION}};
 }
 
@@ -239,9 +243,17 @@ bool merge_filter(const fs::path& input, const fs::path& output, const FilterOpt
   std::vector<Eigen::Index> kept_rows, kept_results;
   std::vector<std::int32_t> tested(num_objects, 0), kept(num_objects, 0);
   const std::vector<std::int32_t>& object_index = in.table.at("object_index").i32;
+  long num_tested = 0;
+  for (const auto& rows : in.rows_of_object) num_tested += static_cast<long>(rows.size());
+  require_input(!results.arrays.empty() || num_tested == 0,
+                "filter parts of '" + output.string() + "' are empty");
+  const long found = results.arrays.empty() ? 0 : results.arrays.at("source_row").rows;
+  require_input(found == num_tested, "filter parts of '" + output.string() + "' hold " +
+                                         std::to_string(found) + " results for " +
+                                         std::to_string(num_tested) + " tested rows");
   for (long r = 0; r < n; ++r) {
     const Eigen::Index i = position[r];
-    require_input(i >= 0, "filter parts of '" + output.string() + "' lack input row " + std::to_string(r));
+    if (i < 0) continue;  // not tested (max_per_object)
     ++tested[object_index[r]];
     const bool keep = options.keep == KeepRows::kAll ||
                       (options.keep == KeepRows::kSuccess ? results.arrays.at("success").u8[i] != 0
@@ -282,15 +294,16 @@ bool merge_filter(const fs::path& input, const fs::path& output, const FilterOpt
   out.set_attribute(options.protocol.name + "_protocol", options.protocol.to_json());
   const nlohmann::json summary = {{"input", fs::absolute(input).lexically_normal().string()},
                                   {"keep", to_string(options.keep)},
-                                  {"tested", n},
+                                  {"tested", num_tested},
+                                  {"max_per_object", options.max_per_object},
                                   {"kept", static_cast<long>(kept_rows.size())}};
   out.set_attribute("filter_" + options.protocol.name, summary.dump());
   write_table(output, out);
   run_folder::log(parts_folder(output) / "log.txt", "merged: kept " + std::to_string(kept_rows.size()) +
-                                                        " of " + std::to_string(n) + " grasps into '" +
-                                                        output.string() + "'");
+                                                        " of " + std::to_string(num_tested) +
+                                                        " grasps into '" + output.string() + "'");
   if (report) {
-    report->tested = n;
+    report->tested = num_tested;
     report->kept = static_cast<long>(kept_rows.size());
   }
   return true;

@@ -32,7 +32,10 @@ struct FilterOptions {
   Protocol protocol = Protocol::paper();
   ValidateOptions validate;
   KeepRows keep = KeepRows::kFilter;
-  int part_size = 250;              ///< grasps per part file
+  int part_size = 250;  ///< grasps per part file
+  /// Test only the first this many rows of each object (0: all): a sample, for a slow protocol on a big
+  /// dataset. Rows beyond it are neither tested nor kept.
+  long max_per_object = 0;
   std::filesystem::path hand_urdf;  ///< empty: the input's `hand_urdf` attribute
   Shard shard;
   int threads = 0;
