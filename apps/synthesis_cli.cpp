@@ -48,6 +48,11 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args) {
   SynthesisOptions options;
   options.threads = args.threads;
   options.candidates_per_finger = args.candidates;
+  if (!args.contact_file.empty()) {
+    require_input(std::filesystem::exists(args.contact_file),
+                  "--contacts '" + args.contact_file + "': no such file");
+    options.contact_file = std::filesystem::absolute(args.contact_file);
+  }
   if (args.explore_steps >= 0) options.explorer.steps = args.explore_steps;
   options.link_penetration = args.link_penetration;
   if (args.solver == "ipopt") {

@@ -14,7 +14,7 @@
 namespace dexsynth::cli {
 
 struct SynthesisArgs {
-  std::string solver = "nlopt:LD_SLSQP", palm_direction, distance = "default";
+  std::string solver = "nlopt:LD_SLSQP", palm_direction, distance = "default", contact_file;
   int threads = 0, explore_steps = -1, candidates = 24;
   double palm_cone = 30.0, table_height = NAN;
   bool link_penetration = false;
@@ -22,7 +22,7 @@ struct SynthesisArgs {
 };
 
 /// Registers --solver, --palm-direction, --palm-cone, --table, --threads, --explore-steps, --candidates,
-/// --distance, --ipopt-option, --link-penetration.
+/// --distance, --ipopt-option, --link-penetration, --contacts.
 void add_synthesis_options(CLI::App* command, SynthesisArgs& args);
 
 /// The SynthesisOptions the flags ask for (num_grasps and seed left to the caller); throws InputError

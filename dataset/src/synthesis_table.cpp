@@ -11,7 +11,7 @@ Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
   const int n = static_cast<int>(result.grasps.size());
   const int num_terms = static_cast<int>(result.term_names.size());
   Eigen::MatrixXd q(n, hand.num_full()), terms(n, num_terms);
-  Eigen::MatrixXi contacts(n, static_cast<int>(hand.finger_tips().size()));
+  Eigen::MatrixXi contacts(n, n > 0 ? static_cast<int>(result.grasps[0].contacts.size()) : 0);
   // No solve times: they differ run to run, and the same seed must give the same bytes.
   std::vector<double> energy, explore_energy, contact_distance, penetration, initial_energy, final_energy;
   std::vector<std::int32_t> iterations, converged;
@@ -74,6 +74,7 @@ std::string synthesis_options_json(const SynthesisOptions& options) {
                          {"nlopt_max_evaluations", options.nlopt.max_evaluations},
                          {"ipopt", ipopt},
                          {"candidates_per_finger", options.candidates_per_finger},
+                         {"contact_file", options.contact_file.string()},
                          {"link_penetration", options.link_penetration},
                          {"weights",
                           {{"force_closure", w.force_closure},

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <numeric>
+
+#include <nlohmann/json.hpp>
 
 #include "dexsynth/core/error.h"
 
@@ -34,6 +37,49 @@ ContactCandidates ContactCandidates::from_hand(const HandModel& hand, int per_fi
     for (int index : farthest_point_sampling(dense, per_finger, 0))
       finger.push_back({tip.finger_link, dense.row(index).transpose()});
     candidates.per_finger.push_back(std::move(finger));
+  }
+  return candidates;
+}
+
+ContactCandidates ContactCandidates::from_file(const HandModel& hand, const std::filesystem::path& path) {
+  const std::string where = "contact file '" + path.string() + "'";
+  std::ifstream in(path);
+  require_input(in.good(), where + ": cannot be read");
+  nlohmann::json json;
+  try {
+    in >> json;
+  } catch (const std::exception& error) {
+    throw InputError(where + ": not JSON (" + error.what() + ")");
+  }
+  require_input(
+      json.is_object() && json.contains("fingers") && json["fingers"].is_array() && !json["fingers"].empty(),
+      where + ": expected {\"fingers\": [{\"link\": ..., \"points\": [[x, y, z], ...]}, ...]}");
+  ContactCandidates candidates;
+  for (size_t f = 0; f < json["fingers"].size(); ++f) {
+    const nlohmann::json& finger = json["fingers"][f];
+    const std::string entry = where + ", fingers[" + std::to_string(f) + "]";
+    require_input(finger.is_object() && finger.contains("link") && finger["link"].is_string(),
+                  entry + ": field 'link' (a link name) missing");
+    const std::string name = finger["link"].get<std::string>();
+    const int link = hand.find_link(name);
+    require_input(link >= 0, entry + ": hand '" + hand.name() + "' has no link '" + name + "'");
+    require_input(finger.contains("points") && finger["points"].is_array() && !finger["points"].empty(),
+                  entry + ": field 'points' (a non-empty list of [x, y, z] in the link frame, m) missing");
+    std::vector<LinkPoint> points;
+    for (size_t i = 0; i < finger["points"].size(); ++i) {
+      const nlohmann::json& point = finger["points"][i];
+      const std::string item = entry + ".points[" + std::to_string(i) + "]";
+      require_input(point.is_array() && point.size() == 3, item + ": expected [x, y, z]");
+      Eigen::Vector3d p_L;
+      for (int k = 0; k < 3; ++k) {
+        require_input(point[k].is_number() && std::isfinite(point[k].get<double>()),
+                      item + ": not a finite number");
+        p_L[k] = point[k].get<double>();
+      }
+      require_input(p_L.norm() < 1.0, item + ": more than 1 m from the link origin (units are metres)");
+      points.push_back({link, p_L});
+    }
+    candidates.per_finger.push_back(std::move(points));
   }
   return candidates;
 }

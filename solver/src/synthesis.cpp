@@ -188,7 +188,9 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
       options.link_penetration ? std::make_unique<HandCollisionModel>(hand) : nullptr;
   const GraspEnergy energy = build_energy(hand, object, palm, options, collision.get());
   const ContactCandidates candidates =
-      ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed);
+      options.contact_file.empty()
+          ? ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed)
+          : ContactCandidates::from_file(hand, options.contact_file);
   const Eigen::VectorXd lower = hand.independent_lower(), upper = hand.independent_upper();
   SynthesisResult result;
   result.term_names = energy.term_names();

@@ -3,10 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 
 #include <gtest/gtest.h>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/kinematics/forward_kinematics.h"
 #include "dexsynth/solver/synthesis.h"
 #include "test_support.h"
 
@@ -44,6 +46,65 @@ TEST(Synthesis, AllegroGraspsTouchTheSphereWithoutPenetrating) {
             << median(penetrations) << " m, " << result.seconds << " s for 12 grasps\n";
   EXPECT_LT(median(distances), 0.002);
   EXPECT_LT(median(penetrations), 0.002);
+}
+
+// A per-hand contact file replaces the automatic candidates: the grasps touch the sphere at its points
+// (checked with forward kinematics and the sphere's closed-form distance), and bad files name the entry.
+TEST(Synthesis, ContactOverrideFileGivesTheContactPoints) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const ContactCandidates automatic = ContactCandidates::from_hand(hand, 8, 1);
+  const std::filesystem::path file = std::filesystem::temp_directory_path() / "dexsynth_test_contacts.json";
+  {
+    std::ofstream out(file);
+    out << "{\"fingers\": [";
+    for (int f = 0; f < automatic.num_fingers(); ++f) {
+      out << (f ? "," : "") << "{\"link\": \"" << hand.link(automatic.per_finger[f][0].link).name
+          << "\", \"points\": [";
+      for (int i = 0; i < 2; ++i) {
+        const Eigen::Vector3d& p = automatic.per_finger[f][i].p_L;
+        out << (i ? "," : "") << "[" << p.x() << "," << p.y() << "," << p.z() << "]";
+      }
+      out << "]}";
+    }
+    out << "]}";
+  }
+  const ContactCandidates loaded = ContactCandidates::from_file(hand, file);
+  ASSERT_EQ(loaded.num_fingers(), automatic.num_fingers());
+  EXPECT_LT((loaded.per_finger[1][1].p_L - automatic.per_finger[1][1].p_L).norm(), 1e-5);
+
+  const SphereField field(Eigen::Vector3d::Zero(), 0.04);
+  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
+  SynthesisOptions options;
+  options.num_grasps = 8;
+  options.seed = 5;
+  options.contact_file = file;
+  const SynthesisResult result = synthesize(hand, object, options);
+  HandData data(hand);
+  std::vector<double> gaps;
+  for (const SynthesizedGrasp& grasp : result.grasps) {
+    forward_kinematics(hand, data, grasp.q_full);
+    double worst = 0.0;
+    for (int f = 0; f < loaded.num_fingers(); ++f) {
+      ASSERT_LT(grasp.contacts[f], 2);
+      const LinkPoint& point = loaded.per_finger[f][grasp.contacts[f]];
+      worst = std::max(worst, std::abs((data.X_WL[point.link] * point.p_L).norm() - 0.04));
+    }
+    EXPECT_NEAR(worst, grasp.max_contact_distance, 1e-9);
+    gaps.push_back(worst);
+  }
+  EXPECT_LT(median(gaps), 2e-3);
+
+  std::ofstream(file) << "{\"fingers\": [{\"link\": \"no_such_link\", \"points\": [[0, 0, 0]]}]}";
+  try {
+    ContactCandidates::from_file(hand, file);
+    FAIL() << "expected an error";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("fingers[0]: hand"), std::string::npos) << error.what();
+  }
+  std::ofstream(file) << "{\"fingers\": [{\"link\": \"" << hand.link(automatic.per_finger[0][0].link).name
+                      << "\", \"points\": [[0, 0]]}]}";
+  EXPECT_THROW(ContactCandidates::from_file(hand, file), InputError);
+  std::filesystem::remove(file);
 }
 
 TEST(Synthesis, SameSeedSameGraspsWhateverTheThreadCount) {

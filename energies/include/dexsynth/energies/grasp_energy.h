@@ -1,6 +1,7 @@
 #pragma once
 // The weighted sum of energy terms, contact candidates, and the ranking of grasps.
 
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,6 +20,11 @@ struct ContactCandidates {
 
   /// `per_finger` candidates on each finger link, seeded.
   static ContactCandidates from_hand(const HandModel& hand, int per_finger = 24, std::uint64_t seed = 0);
+  /// A per-hand override (never required): a JSON file
+  ///   {"fingers": [{"link": "LINK", "points": [[x, y, z], ...]}, ...]}
+  /// with candidate points in each link's frame (m); one entry per finger, any links of the hand. Throws
+  /// InputError naming the file and the entry for a missing field, an unknown link or a bad point.
+  static ContactCandidates from_file(const HandModel& hand, const std::filesystem::path& path);
   int num_fingers() const { return static_cast<int>(per_finger.size()); }
   /// The contact set picking candidate choice[f] on finger f.
   std::vector<LinkPoint> select(const std::vector<int>& choice) const;

@@ -5,6 +5,7 @@
 // not depend on the thread count.
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
@@ -65,6 +66,9 @@ struct SynthesisOptions {
   RefinementSolver solver = RefinementSolver::kNlopt;  ///< SLSQP by default: see docs/BENCHMARKS.md
   EnergyWeights weights;
   int candidates_per_finger = 24;
+  /// A per-hand contact override (ContactCandidates::from_file) instead of candidates_per_finger
+  /// automatic ones per fingertip; empty: automatic.
+  std::filesystem::path contact_file;
   InitializerOptions initializer;
   ExplorerOptions explorer;
   IpoptOptions ipopt;
