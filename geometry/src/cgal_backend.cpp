@@ -12,7 +12,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <map>
+#include <numeric>
 #include <stdexcept>
+
+#include <Eigen/Geometry>
 
 namespace dexsynth::detail {
 namespace {
@@ -60,6 +65,87 @@ void ClosestPointTree::closest(const Eigen::Vector3d& p, Eigen::Vector3d& closes
   face = static_cast<int>(primitive - impl_->triangles.cbegin());
 }
 
+namespace {
+
+// Coplanar facets (box sides, cylinder caps) come triangulated in an order CGAL does not fix; every
+// group of edge-adjacent coplanar triangles is replaced by a fan from its smallest vertex index over its
+// vertices in angular order, so the same points give the same triangles (MuJoCo's mesh inertia reads
+// them).
+std::vector<std::array<int, 3>> canonical_coplanar_triangulation(
+    const Eigen::MatrixXd& V, const std::vector<std::array<int, 3>>& faces) {
+  const int F = static_cast<int>(faces.size());
+  std::vector<Eigen::Vector3d> normal(F);
+  std::vector<double> offset(F);
+  double scale = 0.0;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) scale = std::max(scale, V.row(i).cwiseAbs().maxCoeff());
+  for (int f = 0; f < F; ++f) {
+    const Eigen::Vector3d a = V.row(faces[f][0]), b = V.row(faces[f][1]), c = V.row(faces[f][2]);
+    normal[f] = (b - a).cross(c - a).normalized();
+    offset[f] = normal[f].dot(a);
+  }
+  // Union-find over edges shared by coplanar triangles.
+  std::vector<int> parent(F);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::map<std::pair<int, int>, int> edge_face;
+  for (int f = 0; f < F; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = faces[f][k], b = faces[f][(k + 1) % 3];
+      const auto key = std::minmax(a, b);
+      const auto found = edge_face.find(key);
+      if (found == edge_face.end()) {
+        edge_face[key] = f;
+        continue;
+      }
+      const int g = found->second;
+      if ((normal[f] - normal[g]).norm() < 1e-9 &&
+          std::abs(offset[f] - offset[g]) < 1e-12 * std::max(scale, 1.0))
+        parent[find(f)] = find(g);
+    }
+  std::map<int, std::vector<int>> groups;
+  for (int f = 0; f < F; ++f) groups[find(f)].push_back(f);
+  std::vector<std::array<int, 3>> out;
+  for (const auto& [root, members] : groups) {
+    if (members.size() == 1) {
+      out.push_back(faces[members[0]]);
+      continue;
+    }
+    std::vector<int> vertices;
+    for (int f : members) vertices.insert(vertices.end(), faces[f].begin(), faces[f].end());
+    std::sort(vertices.begin(), vertices.end());
+    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+    // The group's normal from its smallest-index triangle (all agree to 1e-9).
+    const Eigen::Vector3d n = normal[*std::min_element(members.begin(), members.end())];
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (int v : vertices) centre += V.row(v).transpose();
+    centre /= static_cast<double>(vertices.size());
+    const Eigen::Vector3d u = (Eigen::Vector3d(V.row(vertices[0]).transpose()) - centre).normalized();
+    const Eigen::Vector3d w = n.cross(u);
+    std::vector<std::pair<double, int>> around;
+    for (int v : vertices) {
+      const Eigen::Vector3d d = V.row(v).transpose() - centre;
+      around.push_back({std::atan2(d.dot(w), d.dot(u)), v});
+    }
+    std::sort(around.begin(), around.end());  // counter-clockwise about n: outward orientation kept
+    const auto first = std::min_element(around.begin(), around.end(),
+                                        [](const auto& a, const auto& b) { return a.second < b.second; });
+    std::rotate(around.begin(), first, around.end());
+    for (size_t i = 1; i + 1 < around.size(); ++i) {
+      const int a = around[0].second, b = around[i].second, c = around[i + 1].second;
+      const Eigen::Vector3d pa = V.row(a), pb = V.row(b), pc = V.row(c);
+      if ((pb - pa).cross(pc - pa).norm() <= 1e-14 * std::max(scale * scale, 1e-300)) continue;  // collinear
+      out.push_back({a, b, c});
+    }
+  }
+  for (auto& face : out) std::rotate(face.begin(), std::min_element(face.begin(), face.end()), face.end());
+  return out;
+}
+
+}  // namespace
+
 TriangleMesh convex_hull(const Points3& points) {
   std::vector<Point> input;
   input.reserve(points.rows());
@@ -97,6 +183,7 @@ TriangleMesh convex_hull(const Points3& points) {
       faces.push_back(face);
     }
   }
+  faces = canonical_coplanar_triangulation(out.vertices, faces);
   std::sort(faces.begin(), faces.end());
   out.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
   for (size_t f = 0; f < faces.size(); ++f)
