@@ -3,6 +3,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 
@@ -30,6 +31,17 @@ Shard resolve_shard(const std::string& shard_text, bool& under_mpi) {
   require_input(shard_text.empty(), "--shard: not with mpirun, where each rank is a shard already");
   ProcessGroup& world = ProcessGroup::world();
   return Shard{world.rank(), world.size()};
+}
+
+/// Under mpirun: waits for every rank, then rank 0 runs `merge` (which reports what is missing) and
+/// refuses a failed one; true where this process merged. Without MPI each process merges itself.
+bool merge_on_rank_zero(bool under_mpi, const Shard& shard, const std::function<bool(std::string*)>& merge) {
+  if (!under_mpi) return false;
+  ProcessGroup::world().barrier();
+  if (shard.index != 0) return false;
+  std::string missing;
+  require_input(merge(&missing), "mpirun: every rank finished but the merge found missing " + missing);
+  return true;
 }
 
 /// The export script: installed beside the program (share/dexsynth/scripts), else in the source tree.
@@ -107,14 +119,10 @@ void add_dataset_commands(CLI::App& app) {
         options, b->out,
         [&](long done, long total, const std::string& object) { progress.update(done, total, object); });
     progress.finish();
-    if (under_mpi) {
-      ProcessGroup::world().barrier();
-      if (options.shard.index == 0) {
-        std::string missing;
-        report.merged = merge_dataset(b->out, &missing);
-        require_input(report.merged, "mpirun: every rank finished but the merge found missing " + missing);
-        report.dataset = fs::path(b->out) / "grasps.h5";
-      }
+    if (merge_on_rank_zero(under_mpi, options.shard,
+                           [&](std::string* missing) { return merge_dataset(b->out, missing); })) {
+      report.merged = true;
+      report.dataset = fs::path(b->out) / "grasps.h5";
     }
     std::cout << "dataset build"
               << (options.shard.count > 1 ? " (shard " + options.shard.describe() + ")" : "") << ": "
@@ -194,14 +202,10 @@ void add_dataset_commands(CLI::App& app) {
         f->in, f->out, options,
         [&](long done, long total, const std::string& object) { progress.update(done, total, object); });
     progress.finish();
-    if (under_mpi) {
-      ProcessGroup::world().barrier();
-      if (options.shard.index == 0) {
-        std::string missing;
-        report.merged = merge_filter(f->in, f->out, options, &report, &missing);
-        require_input(report.merged, "mpirun: every rank finished but the merge found missing " + missing);
-      }
-    }
+    if (merge_on_rank_zero(under_mpi, options.shard, [&](std::string* missing) {
+          return merge_filter(f->in, f->out, options, &report, missing);
+        }))
+      report.merged = true;
     std::cout << "dataset filter (" << options.protocol.name << "): " << report.parts_written
               << " new parts (" << report.parts_present << " of " << report.parts_owned
               << " were there already) in " << std::fixed << std::setprecision(1) << report.seconds << " s";
