@@ -53,7 +53,7 @@ void run(benchmark::State& state, const std::string& hand_path, RefinementSolver
   options.solver = solver;
   options.nlopt.algorithm = algorithm;
   options.explorer.steps = explore_steps;
-  std::vector<double> energy, distance, penetration;
+  std::vector<double> energy, distance, penetration, polish_ms, iterations;
   std::uint64_t seed = 0;
   for (auto _ : state) {
     options.seed = seed++;
@@ -62,12 +62,16 @@ void run(benchmark::State& state, const std::string& hand_path, RefinementSolver
       energy.push_back(grasp.energy);
       distance.push_back(1000 * grasp.max_contact_distance);
       penetration.push_back(1000 * grasp.max_penetration);
+      polish_ms.push_back(1000 * grasp.summary.cpu_seconds);
+      iterations.push_back(grasp.summary.iterations);
     }
   }
   state.counters["grasps_per_s"] = benchmark::Counter(16.0 * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["median_energy"] = median(energy);
   state.counters["median_contact_mm"] = median(distance);
   state.counters["median_penetration_mm"] = median(penetration);
+  state.counters["median_polish_ms"] = median(polish_ms);  // CPU time of the refinement alone
+  state.counters["median_iterations"] = median(iterations);
 }
 
 const char* kAllegro = "allegro_hand/allegro_hand_left.urdf";

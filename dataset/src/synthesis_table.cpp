@@ -65,6 +65,9 @@ std::string synthesis_options_json(const SynthesisOptions& options) {
                                                                     : "explore-only";
   nlohmann::json ipopt = {{"max_iterations", options.ipopt.max_iterations},
                           {"tolerance", options.ipopt.tolerance},
+                          {"stagnation_tolerance", options.ipopt.stagnation_tolerance},
+                          {"stagnation_iterations", options.ipopt.stagnation_iterations},
+                          {"initial_barrier", options.ipopt.initial_barrier},
                           {"string_options", options.ipopt.string_options},
                           {"numeric_options", options.ipopt.numeric_options},
                           {"integer_options", options.ipopt.integer_options}};

@@ -1,4 +1,3 @@
-#include <chrono>
 #include <mutex>
 #include <sstream>
 
@@ -7,6 +6,7 @@
 #include <coin/IpTNLP.hpp>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/core/stopwatch.h"
 #include "dexsynth/solver/solvers.h"
 
 namespace dexsynth {
@@ -200,7 +200,7 @@ IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd&
   // The whole life of the application: its MUMPS interface counts instances in a static to set up and
   // tear down MUMPS' (fake) MPI.
   std::lock_guard<std::mutex> lock(mumps_mutex);
-  const auto begin = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   Ipopt::SmartPtr<GraspTnlp> nlp = new GraspTnlp(problem, start, options);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->RethrowNonIpoptException(true);
@@ -209,7 +209,13 @@ IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd&
   ipopt.SetIntegerValue("print_level", options.print_level);
   ipopt.SetIntegerValue("max_iter", options.max_iterations);
   ipopt.SetNumericValue("tol", options.tolerance);
-  ipopt.SetNumericValue("acceptable_tol", options.acceptable_tolerance);
+  ipopt.SetNumericValue("acceptable_obj_change_tol", options.stagnation_tolerance);
+  ipopt.SetIntegerValue("acceptable_iter", options.stagnation_iterations);
+  ipopt.SetNumericValue("acceptable_tol", 1e10);
+  ipopt.SetNumericValue("acceptable_compl_inf_tol", 1e10);
+  ipopt.SetNumericValue("mu_init", options.initial_barrier);
+  // The watchdog's trial steps raised the energy tenfold and were then undone: iterations for nothing.
+  ipopt.SetIntegerValue("watchdog_shortened_iter_trigger", 0);
   ipopt.SetNumericValue("max_cpu_time", options.max_seconds);
   ipopt.SetStringValue("hessian_approximation",
                        options.hessian == HessianApproximation::kGaussNewton ? "exact" : "limited-memory");
@@ -218,9 +224,19 @@ IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd&
     ipopt.SetStringValue("derivative_test", "first-order");
     ipopt.SetNumericValue("derivative_test_tol", 1e-4);
   }
-  for (const auto& [key, value] : options.string_options) ipopt.SetStringValue(key, value);
-  for (const auto& [key, value] : options.numeric_options) ipopt.SetNumericValue(key, value);
-  for (const auto& [key, value] : options.integer_options) ipopt.SetIntegerValue(key, value);
+  // Ipopt refuses an unknown name or a value of the wrong type by returning false (and printing why);
+  // a refused option must not pass silently. Integers also fill real options ("tol=0" reads as one).
+  const auto refused = [](const std::string& key, const std::string& value) {
+    return InputError("ipopt option " + key + "=" + value +
+                      ": not an Ipopt option, or a value of the wrong type or out of range (Ipopt printed why)");
+  };
+  for (const auto& [key, value] : options.string_options)
+    if (!ipopt.SetStringValue(key, value)) throw refused(key, value);
+  for (const auto& [key, value] : options.numeric_options)
+    if (!ipopt.SetNumericValue(key, value)) throw refused(key, std::to_string(value));
+  for (const auto& [key, value] : options.integer_options)
+    if (!ipopt.SetIntegerValue(key, value) && !ipopt.SetNumericValue(key, value))
+      throw refused(key, std::to_string(value));
   if (app->Initialize("") != Ipopt::Solve_Succeeded) throw InputError("ipopt: invalid options");
   if (options.derivative_test) {
     Ipopt::SmartPtr<Ipopt::Journal> attached = journal = new DerivativeTestJournal();
@@ -241,7 +257,8 @@ IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd&
   summary.final_energy = final_evaluation.value;
   summary.final_terms = final_evaluation.term_values;
   summary.evaluations = nlp->evaluator().num_evaluations();
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  summary.seconds = stopwatch.wall_seconds();
+  summary.cpu_seconds = stopwatch.cpu_seconds();
   if (journal) report.derivative_test_errors = journal->seen_summary ? journal->flagged : -1;
   return report;
 }

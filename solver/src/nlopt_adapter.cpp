@@ -1,8 +1,8 @@
-#include <chrono>
 
 #include <nlopt.hpp>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/core/stopwatch.h"
 #include "dexsynth/solver/solvers.h"
 
 namespace dexsynth {
@@ -63,7 +63,7 @@ SolveSummary solve_with_nlopt(const GraspProblem& problem, const Eigen::VectorXd
   require_input(static_cast<int>(algorithm) >= 0,
                 "nlopt: unknown algorithm '" + options.algorithm +
                     "' (use NLopt's names, e.g. LD_LBFGS, LD_SLSQP, LN_BOBYQA)");
-  const auto begin = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const int n = problem.num_variables();
   ProblemEvaluator evaluator(problem);
   NloptContext context{&evaluator, &problem};
@@ -109,7 +109,8 @@ SolveSummary solve_with_nlopt(const GraspProblem& problem, const Eigen::VectorXd
   summary.final_terms = final_evaluation.term_values;
   summary.iterations = optimizer.get_numevals();
   summary.evaluations = evaluator.num_evaluations();
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  summary.seconds = stopwatch.wall_seconds();
+  summary.cpu_seconds = stopwatch.cpu_seconds();
   return summary;
 }
 

@@ -110,6 +110,17 @@ TEST(Solvers, BadInputIsRefusedClearly) {
   unknown.algorithm = "LD_NOT_AN_ALGORITHM";
   EXPECT_THROW(solve_with_nlopt(problem, start_near(f.hand, Eigen::Vector3d::Zero(), 0.05), unknown),
                InputError);
+  const Eigen::VectorXd start = start_near(f.hand, Eigen::Vector3d::Zero(), 0.05);
+  IpoptOptions misspelt;
+  misspelt.numeric_options["tolerance"] = 1e-3;  // Ipopt's name is "tol"
+  EXPECT_THROW(solve_with_ipopt(problem, start, misspelt), InputError);
+  IpoptOptions wrong_type;
+  wrong_type.string_options["max_iter"] = "many";
+  EXPECT_THROW(solve_with_ipopt(problem, start, wrong_type), InputError);
+  IpoptOptions integer_for_real;  // what the CLI makes of "acceptable_obj_change_tol=0"
+  integer_for_real.integer_options["acceptable_obj_change_tol"] = 0;
+  integer_for_real.max_iterations = 2;
+  EXPECT_NO_THROW(solve_with_ipopt(problem, start, integer_for_real));
   Eigen::VectorXd lower = problem.lower(), upper = problem.upper();
   lower[8] = upper[8] + 1;
   EXPECT_THROW(problem.set_bounds(lower, upper), InputError);

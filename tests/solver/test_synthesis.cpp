@@ -48,6 +48,36 @@ TEST(Synthesis, AllegroGraspsTouchTheSphereWithoutPenetrating) {
   EXPECT_LT(median(penetrations), 0.002);
 }
 
+// Ipopt's stagnation stop ends the polish of explored grasps early; what it gives up is measured against
+// the same grasps polished without it until the iteration limit.
+TEST(Synthesis, IpoptStagnationStopKeepsTheEnergyOfALongPolish) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const SphereField field(Eigen::Vector3d::Zero(), 0.04);
+  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
+  SynthesisOptions options;
+  options.num_grasps = 8;
+  options.seed = 5;
+  options.solver = RefinementSolver::kIpopt;
+  const SynthesisResult stopped = synthesize(hand, object, options);
+  options.ipopt.stagnation_tolerance = 0.0;
+  options.ipopt.max_iterations = 300;
+  const SynthesisResult long_polish = synthesize(hand, object, options);
+  std::vector<double> energy_stopped, energy_long, iterations_stopped, iterations_long;
+  for (size_t i = 0; i < stopped.grasps.size(); ++i) {
+    energy_stopped.push_back(stopped.grasps[i].energy);
+    energy_long.push_back(long_polish.grasps[i].energy);
+    iterations_stopped.push_back(stopped.grasps[i].summary.iterations);
+    iterations_long.push_back(long_polish.grasps[i].summary.iterations);
+    EXPECT_EQ(stopped.grasps[i].summary.status, "solved_to_acceptable_level");
+  }
+  std::cout << "stagnation stop: median energy " << median(energy_stopped) << " after "
+            << median(iterations_stopped) << " iterations (" << stopped.seconds << " s); without: "
+            << median(energy_long) << " after " << median(iterations_long) << " (" << long_polish.seconds
+            << " s)\n";
+  EXPECT_LT(median(iterations_stopped), median(iterations_long));
+  EXPECT_LE(median(energy_stopped), 1.05 * median(energy_long));
+}
+
 // A per-hand contact file replaces the automatic candidates: the grasps touch the sphere at its points
 // (checked with forward kinematics and the sphere's closed-form distance), and bad files name the entry.
 TEST(Synthesis, ContactOverrideFileGivesTheContactPoints) {

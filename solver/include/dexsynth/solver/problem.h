@@ -76,7 +76,8 @@ struct SolveSummary {
   bool converged = false;
   int iterations = 0;
   int evaluations = 0;
-  double seconds = 0.0;
+  double seconds = 0.0;      ///< wall time
+  double cpu_seconds = 0.0;  ///< CPU time of the solving thread (steadier on a shared machine)
   double initial_energy = 0.0;
   double final_energy = 0.0;
   std::vector<double> final_terms;  ///< weighted energy per term at the solution

@@ -18,8 +18,17 @@ enum class HessianApproximation {
 
 struct IpoptOptions {
   int max_iterations = 100;
-  double tolerance = 1e-6;             ///< Ipopt `tol`
-  double acceptable_tolerance = 1e-4;  ///< Ipopt `acceptable_tol`
+  double tolerance = 1e-6;  ///< Ipopt `tol`
+  /// Stop, as "solved to acceptable level", once the energy has changed by less than this fraction in each
+  /// of `stagnation_iterations` iterations in a row (Ipopt `acceptable_obj_change_tol`, `acceptable_iter`).
+  /// Ipopt's other acceptance tests (NLP error, complementarity) are switched off: the energy's hinges and
+  /// the distance grid's kinks keep the dual infeasibility near 10 while the energy no longer moves, so
+  /// without this every polish ran into max_iterations (docs/BENCHMARKS.md).
+  double stagnation_tolerance = 1e-4;
+  int stagnation_iterations = 3;
+  /// Ipopt `mu_init`: the variables only have bounds and the start is an explored pose, so a small barrier
+  /// (Ipopt's default 0.1 pushes a 22-DoF hand away from its joint limits) gives lower energies.
+  double initial_barrier = 1e-3;
   double max_seconds =
       60.0;  ///< Ipopt `max_cpu_time`: a safety net only (a time limit makes results machine-dependent)
   HessianApproximation hessian = HessianApproximation::kGaussNewton;
