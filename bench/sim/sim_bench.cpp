@@ -15,6 +15,7 @@
 #include "bench_support.h"
 #include "dexsynth/core/random.h"
 #include "dexsynth/sim/closing.h"
+#include "dexsynth/sim/collision.h"
 #include "dexsynth/sim/validator.h"
 #include "sim_fixtures.h"
 
@@ -67,8 +68,9 @@ Fixture& fixture(const std::string& label, const std::string& protocol) {
 }
 
 void BM_Validate(benchmark::State& state, const std::string& hand, const std::string& protocol,
-                 bool reuse_closing) {
+                 bool reuse_closing, bool warm_collision) {
   Fixture& f = fixture(hand, protocol);
+  set_warm_started_convex_collision(warm_collision);
   ValidateOptions options;
   options.reuse_closing = reuse_closing;
   size_t next = 0;
@@ -77,17 +79,24 @@ void BM_Validate(benchmark::State& state, const std::string& hand, const std::st
     benchmark::DoNotOptimize(r.success);
     next = (next + 1) % f.grasps.size();
   }
+  set_warm_started_convex_collision(true);
   state.SetItemsProcessed(state.iterations());
   state.counters["held"] = f.held;
 }
 
 void register_all() {
   for (const char* hand : {"demo", "allegro", "shadow", "leap", "barrett", "inspire"})
-    for (const char* protocol : {"paper", "strict", "strict_close_per_direction"}) {
-      // strict_close_per_direction: strict with ValidateOptions::reuse_closing off (the same results).
-      const std::string preset = std::string(protocol).substr(0, std::string(protocol).find('_'));
+    for (const char* protocol : {"paper", "paper_mujoco_collision", "strict", "strict_mujoco_collision",
+                                 "strict_close_per_direction"}) {
+      // strict_close_per_direction: strict with ValidateOptions::reuse_closing off; *_mujoco_collision:
+      // MuJoCo's own convex collision instead of the warm-started one (dexsynth/sim/collision.h). Both
+      // give the same results (tested): they are the befores of those changes.
+      const std::string name(protocol);
+      const std::string preset = name.substr(0, name.find('_'));
+      const bool reuse = name.find("close_per_direction") == std::string::npos;
+      const bool warm = name.find("mujoco_collision") == std::string::npos;
       benchmark::RegisterBenchmark((std::string("Validate/") + hand + "/" + protocol).c_str(), BM_Validate,
-                                   std::string(hand), preset, preset == protocol)
+                                   std::string(hand), preset, reuse, warm)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(8)
           ->MeasureProcessCPUTime();

@@ -17,6 +17,7 @@
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
+#include "dexsynth/sim/collision.h"
 #include "dexsynth/sim/validator.h"
 
 namespace dexsynth {
@@ -410,6 +411,7 @@ void install_mujoco_handlers() {
   std::call_once(once, [] {
     mju_user_error = throw_mujoco_error;
     mju_user_warning = ignore_mujoco_warning;
+    set_warm_started_convex_collision(true);
   });
 }
 

@@ -4,6 +4,7 @@
 // the deep-penetration flag.
 
 #include <cmath>
+#include <cstring>
 #include <iostream>
 #include <numbers>
 
@@ -15,6 +16,7 @@
 #include "dexsynth/core/random.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
 #include "dexsynth/sim/closing.h"
+#include "dexsynth/sim/collision.h"
 #include "dexsynth/sim/validator.h"
 #include "sim_fixtures.h"
 #include "test_support.h"
@@ -364,6 +366,56 @@ TEST(StrictClosingReuse, GivesTheSameBitsAsClosingAgainPerDirection) {
     for (double d : a[g].displacement) EXPECT_FALSE(std::isnan(d));  // all six directions ran
   }
   std::cout << held << " of " << Q.rows() << " held\n";
+}
+
+// The warm-started convex collision (dexsynth/sim/collision.h) against MuJoCo's own: every result of
+// grasps bit for bit, on a box-and-mesh hand (Allegro) and a mesh hand (Inspire), around the mug's
+// 16 convex pieces (whose flat faces make MPR's support queries tie) and the apple. Without the
+// fallback to MuJoCo's climb on ties this differs on most grasps.
+TEST(WarmStartedConvexCollision, GivesMuJoCosResultsBitForBit) {
+  auto same_bits = [](const std::vector<double>& x, const std::vector<double>& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0;
+  };
+  ASSERT_TRUE(set_warm_started_convex_collision(true));
+  const std::pair<const char*, const char*> cases[] = {
+      {"hands/allegro_hand/allegro_hand_left.urdf", "mug/mug.stl"},
+      {"hands/allegro_hand/allegro_hand_left.urdf", "apple/apple.stl"},
+      {"hands/inspire_hand/inspire_hand_right.urdf", "apple/apple.stl"},
+      {"hands/inspire_hand/inspire_hand_right.urdf", "spheremedium"}};
+  for (const auto& [urdf, name] : cases) {
+    const HandModel hand = HandModel::from_urdf(testing::shared_assets() / urdf);
+    const SimObject object =
+        load_sim_object((testing::shared_assets() / "objects/contactdb" / name).string());
+    int contacts = 0;
+    for (const Protocol& protocol : {Protocol::paper(), Protocol::strict()}) {
+      const SimScene scene = SimScene::build(hand, object, protocol);
+      Random random(7);
+      Eigen::MatrixXd Q(3, hand.num_full());
+      for (int g = 0; g < Q.rows(); ++g) {
+        const Eigen::Vector3d angles(random.uniform(-3.1, 3.1), random.uniform(-1.5, 1.5),
+                                     random.uniform(-3.1, 3.1));
+        Q.row(g) = place_and_close(scene, hand.canonical_full_configuration(), angles).transpose();
+      }
+      ASSERT_FALSE(set_warm_started_convex_collision(false));  // MuJoCo's own
+      const std::vector<GraspResult> a = validate_batch(scene, Q, {}, 1);
+      ASSERT_TRUE(set_warm_started_convex_collision(true));
+      const std::vector<GraspResult> b = validate_batch(scene, Q, {}, 1);
+      for (int g = 0; g < Q.rows(); ++g) {
+        SCOPED_TRACE(std::string(urdf) + " " + name + " " + protocol.name + " grasp " + std::to_string(g));
+        contacts += a[g].contacts_after_closing;
+        EXPECT_EQ(a[g].success, b[g].success);
+        EXPECT_EQ(a[g].failure, b[g].failure);
+        EXPECT_TRUE(same_bits(a[g].displacement, b[g].displacement));  // NaN where strict stopped
+        EXPECT_TRUE(same_bits(a[g].rotation, b[g].rotation));
+        EXPECT_EQ(a[g].final_distance, b[g].final_distance);
+        EXPECT_EQ(a[g].grasp_penetration, b[g].grasp_penetration);
+        EXPECT_TRUE((a[g].q_final.array() == b[g].q_final.array()).all());
+        EXPECT_EQ(a[g].contacts_after_closing, b[g].contacts_after_closing);
+        EXPECT_EQ(a[g].warnings, b[g].warnings);
+      }
+    }
+    EXPECT_GT(contacts, 0) << urdf << " " << name;  // the grasps touch the object: collisions ran
+  }
 }
 
 TEST_F(DemoHandSim, WrongSizedQIsAnInputError) {

@@ -1,0 +1,29 @@
+#pragma once
+// Faster convex collisions for MuJoCo 2.2.2, with the same contacts.
+//
+// MuJoCo collides a mesh with a box or a mesh by libccd's MPR over a support function that hill-climbs
+// the mesh's convex-hull graph from hull vertex 0 at every support query (`mjc_Convex`, `mjccd_support`
+// in engine_collision_convex.c). On the shared hands' meshes (700 to 1150 hull vertices) that climb is
+// the largest single cost of a validation. The replacement runs the same MPR with the same parameters
+// and returns the same vertex from each support query, but starts the climb where the same query of the
+// same geom pair ended at the previous call (the previous time step, when nothing moved much), so it
+// usually takes one neighbourhood scan instead of a walk across the hull. The greedy climb ends at a
+// local maximum of a linear function over the vertices of a convex polytope's edge graph, which is the
+// global maximum, whatever the start: the support point, and so every contact, is the same (up to exact
+// ties between two vertices, which real meshes do not produce; tested bit for bit against MuJoCo's own
+// function on real grasps and random poses).
+//
+// Installed by SimScene::build (process-wide, once: MuJoCo's collision table is global); only when the
+// loaded library is 2.2.2 and its table holds one function for box-mesh and mesh-mesh, as 2.2.2 does.
+
+namespace dexsynth {
+
+/// Switches the replacement on or off for the whole process (MuJoCo's table is global: do not switch
+/// while other threads simulate). Returns whether it is now on; false when `on` is asked but the loaded
+/// MuJoCo is not the 2.2.2 the replacement reproduces.
+bool set_warm_started_convex_collision(bool on);
+
+/// Whether the replacement is installed.
+bool warm_started_convex_collision();
+
+}  // namespace dexsynth

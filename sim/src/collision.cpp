@@ -1,0 +1,203 @@
+#include "dexsynth/sim/collision.h"
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <mutex>
+#include <tuple>
+#include <unordered_map>
+#include <utility>
+
+#include <ccd/ccd.h>
+#include <ccd/vec3.h>
+#include <mujoco/mujoco.h>
+
+// MuJoCo 2.2.2 exports its collision table (engine_collision_driver.h) but not its type.
+using CollisionFunction = int (*)(const mjModel*, const mjData*, mjContact*, int, int, mjtNum);
+extern "C" CollisionFunction mjCOLLISIONFUNC[mjNGEOMTYPES][mjNGEOMTYPES];
+
+namespace dexsynth {
+namespace {
+
+// Support queries remembered per geom pair and side; MPR asks a few dozen at most.
+constexpr int kRemembered = 96;
+
+struct PairMemory {
+  std::array<std::array<std::int32_t, kRemembered>, 2> start{};
+  std::array<int, 2> count{0, 0};
+};
+
+// Per thread: one scene's mjData at a time (validate_batch keeps one per thread). A stale entry (another
+// model at a reused address) only changes where a climb starts, never its result: starts are clamped.
+struct Memory {
+  const mjModel* model = nullptr;
+  const mjData* data = nullptr;
+  std::unordered_map<std::uint64_t, PairMemory> pairs;
+};
+thread_local Memory t_memory;
+
+// One side of a query: what MuJoCo's mjtCCD holds, plus where its climbs start and end.
+struct Object {
+  const mjModel* m;
+  const mjData* d;
+  int geom;
+  mjtNum margin;
+  std::int32_t* start;  // kRemembered entries: the end of each query at the previous call
+  int remembered;       // how many of them are valid
+  int query = 0;        // queries answered in this call
+  int last = 0;         // the previous query's end, local id
+};
+
+// mjccd_center of 2.2.2: the geom's position.
+void center(const void* obj, ccd_vec3_t* c) {
+  const Object* o = static_cast<const Object*>(obj);
+  mju_copy3(c->v, o->d->geom_xpos + 3 * o->geom);
+}
+
+// mjccd_support of 2.2.2 for boxes and meshes, the same arithmetic in the same order. For a mesh the
+// greedy climb over the hull graph is MuJoCo's, from a remembered start instead of hull vertex 0.
+void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
+  Object* o = const_cast<Object*>(static_cast<const Object*>(obj));
+  const mjModel* m = o->m;
+  const mjData* d = o->d;
+  const int g = o->geom;
+  const mjtNum* size = m->geom_size + 3 * g;
+  mjtNum dir[3], res[3];
+  mju_rotVecMatT(dir, direction->v, d->geom_xmat + 9 * g);
+  if (m->geom_type[g] == mjGEOM_BOX) {
+    for (int i = 0; i < 3; ++i) res[i] = mju_sign(dir[i]) * size[i];
+  } else {
+    const int mesh = m->geom_dataid[g];
+    const float* vert = m->mesh_vert + 3 * m->mesh_vertadr[mesh];
+    const int graph = m->mesh_graphadr[mesh];
+    int best = -1;
+    if (graph < 0) {
+      // No hull graph: MuJoCo's exhaustive search, unchanged.
+      mjtNum top = -1E+10;
+      for (int i = 0; i < m->mesh_vertnum[mesh]; ++i) {
+        const mjtNum dot = dir[0] * (mjtNum)vert[3 * i] + dir[1] * (mjtNum)vert[3 * i + 1] +
+                           dir[2] * (mjtNum)vert[3 * i + 2];
+        if (dot > top) top = dot, best = i;
+      }
+    } else {
+      const int numvert = m->mesh_graph[graph];
+      const int* vert_edgeadr = m->mesh_graph + graph + 2;
+      const int* vert_globalid = m->mesh_graph + graph + 2 + numvert;
+      const int* edge_localid = m->mesh_graph + graph + 2 + 2 * numvert;
+      auto dot_of = [&](int id) {
+        const float* v = vert + 3 * vert_globalid[id];
+        return dir[0] * (mjtNum)v[0] + dir[1] * (mjtNum)v[1] + dir[2] * (mjtNum)v[2];
+      };
+      // MuJoCo's climb: greedy over each neighbourhood, strict improvement only.
+      auto climb = [&](int local) {
+        mjtNum top = dot_of(local);
+        bool change = true;
+        while (change) {
+          change = false;
+          for (int i = vert_edgeadr[local], id; (id = edge_localid[i]) >= 0; ++i) {
+            const mjtNum dot = dot_of(id);
+            if (dot > top) top = dot, local = id, change = true;
+          }
+        }
+        return std::pair<int, mjtNum>(local, top);
+      };
+      int start = o->query < o->remembered ? o->start[o->query] : o->last;
+      if (start < 0 || start >= numvert) start = 0;
+      auto [local, top] = climb(start);
+      if (start != 0) {
+        // The maximum is the same from any start unless vertices tie: MPR asks for the support along
+        // normals of faces it built from earlier support points, so whole faces often tie exactly and
+        // the climb's start decides which vertex wins. A neighbour within a tolerance far above rounding
+        // of the end means a possible tie: then climb from hull vertex 0 as MuJoCo does.
+        const mjtNum tolerance = 1e-6 * m->geom_rbound[g] * mju_norm3(dir);
+        for (int i = vert_edgeadr[local], id; (id = edge_localid[i]) >= 0; ++i)
+          if (dot_of(id) >= top - tolerance) {
+            std::tie(local, top) = climb(0);
+            break;
+          }
+      }
+      if (o->query < kRemembered) o->start[o->query] = local;
+      o->last = local;
+      best = vert_globalid[local];
+    }
+    if (best < 0) {
+      mju_zero3(res);  // MuJoCo warns and does the same; cannot happen for a mesh with vertices
+    } else {
+      for (int i = 0; i < 3; ++i) res[i] = (mjtNum)vert[3 * best + i];
+    }
+  }
+  ++o->query;
+  for (int i = 0; i < 3; ++i) res[i] += dir[i] * o->margin / 2;
+  mju_rotVecMat(out->v, res, d->geom_xmat + 9 * g);
+  mju_addTo3(out->v, d->geom_xpos + 3 * g);
+}
+
+CollisionFunction g_mujoco_convex = nullptr;  // MuJoCo's mjc_Convex, as found in its table
+bool g_installed = false;
+std::mutex g_mutex;
+
+// mjc_Convex of 2.2.2 (single MPR contact; multi-CCD goes to MuJoCo's own): mjc_fixNormal, which
+// follows it there, changes nothing for boxes and meshes.
+int convex(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2, mjtNum margin) {
+  if (m->opt.enableflags & mjENBL_MULTICCD) return g_mujoco_convex(m, d, con, g1, g2, margin);
+  Memory& memory = t_memory;
+  if (memory.model != m || memory.data != d) {
+    memory.model = m;
+    memory.data = d;
+    memory.pairs.clear();
+  }
+  PairMemory& pair = memory.pairs[(static_cast<std::uint64_t>(g1) << 32) | static_cast<std::uint32_t>(g2)];
+  Object obj1{m, d, g1, margin, pair.start[0].data(), pair.count[0]};
+  Object obj2{m, d, g2, margin, pair.start[1].data(), pair.count[1]};
+
+  ccd_t ccd;
+  CCD_INIT(&ccd);
+  ccd.first_dir = ccdFirstDirDefault;
+  ccd.center1 = center;
+  ccd.center2 = center;
+  ccd.support1 = support;
+  ccd.support2 = support;
+  ccd.max_iterations = m->opt.mpr_iterations;
+  ccd.mpr_tolerance = m->opt.mpr_tolerance;
+
+  ccd_vec3_t dir, pos;
+  ccd_real_t depth;
+  const int hit = ccdMPRPenetration(&obj1, &obj2, &ccd, &depth, &dir, &pos);
+  pair.count[0] = std::min(obj1.query, kRemembered);
+  pair.count[1] = std::min(obj2.query, kRemembered);
+  if (hit != 0 || ccdVec3Eq(&dir, ccd_vec3_origin)) return 0;
+  con->dist = margin - depth;
+  mju_copy3(con->frame, dir.v);
+  mju_copy3(con->pos, pos.v);
+  mju_zero3(con->frame + 3);
+  return 1;
+}
+
+bool mujoco_is_222() { return mj_version() == 222; }
+
+}  // namespace
+
+bool set_warm_started_convex_collision(bool on) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  if (on == g_installed) return g_installed;
+  if (on) {
+    CollisionFunction box_mesh = mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_MESH];
+    if (!mujoco_is_222() || !box_mesh || box_mesh != mjCOLLISIONFUNC[mjGEOM_MESH][mjGEOM_MESH]) return false;
+    g_mujoco_convex = box_mesh;
+    mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_MESH] = convex;
+    mjCOLLISIONFUNC[mjGEOM_MESH][mjGEOM_MESH] = convex;
+    g_installed = true;
+  } else {
+    mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_MESH] = g_mujoco_convex;
+    mjCOLLISIONFUNC[mjGEOM_MESH][mjGEOM_MESH] = g_mujoco_convex;
+    g_installed = false;
+  }
+  return g_installed;
+}
+
+bool warm_started_convex_collision() {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  return g_installed;
+}
+
+}  // namespace dexsynth
