@@ -10,6 +10,47 @@
 #include "dexsynth/core/error.h"
 
 namespace dexsynth::cli {
+namespace {
+
+const std::vector<std::pair<std::string, double EnergyWeights::*>>& weight_fields() {
+  static const std::vector<std::pair<std::string, double EnergyWeights::*>> fields = {
+      {"force_closure", &EnergyWeights::force_closure},
+      {"force_closure_rank", &EnergyWeights::force_closure_rank},
+      {"contact_distance", &EnergyWeights::contact_distance},
+      {"hand_penetration", &EnergyWeights::hand_penetration},
+      {"joint_limits", &EnergyWeights::joint_limits},
+      {"palm_orientation", &EnergyWeights::palm_orientation},
+      {"table", &EnergyWeights::table},
+      {"self_penetration", &EnergyWeights::self_penetration},
+      {"object_in_hand", &EnergyWeights::object_in_hand}};
+  return fields;
+}
+
+std::string weight_defaults() {
+  const EnergyWeights defaults;
+  std::ostringstream text;
+  for (const auto& [name, field] : weight_fields())
+    text << (text.tellp() > 0 ? ", " : "") << name << "=" << defaults.*field;
+  return text.str();
+}
+
+void set_weight(EnergyWeights& weights, const std::string& item) {
+  const size_t equal = item.find('=');
+  require_input(equal != std::string::npos && equal > 0, "--weight: expected TERM=VALUE, got '" + item + "'");
+  const std::string name = item.substr(0, equal), value = item.substr(equal + 1);
+  for (const auto& [known, field] : weight_fields()) {
+    if (known != name) continue;
+    char* end = nullptr;
+    const double number = std::strtod(value.c_str(), &end);
+    require_input(!value.empty() && *end == '\0' && std::isfinite(number) && number >= 0.0,
+                  "--weight " + name + ": '" + value + "' is not a finite number >= 0");
+    weights.*field = number;
+    return;
+  }
+  throw InputError("--weight: unknown term '" + name + "' (terms: " + weight_defaults() + ")");
+}
+
+}  // namespace
 
 void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
   command
@@ -39,6 +80,11 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
   command->add_option("--ipopt-option", args.ipopt_options,
                       "Passed to Ipopt as NAME=VALUE (numbers as numeric or integer options, else strings); "
                       "repeatable, e.g. --ipopt-option mu_strategy=adaptive --ipopt-option max_iter=50");
+  command->add_option(
+      "--weight", args.weights,
+      "An energy term's weight as TERM=VALUE (>= 0), repeatable; terms and defaults: " + weight_defaults() +
+          " (force_closure_rank: DFC's rank term, off at 0; palm_orientation, table: with "
+          "--palm-direction, --table; self_penetration, object_in_hand: with --link-penetration)");
   command->add_flag("--link-penetration", args.link_penetration,
                     "Also penalise self-penetration and object points inside the hand (convex hulls of the "
                     "links' collision geometry)");
@@ -83,6 +129,7 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args) {
     else
       options.ipopt.string_options[name] = value;
   }
+  for (const std::string& item : args.weights) set_weight(options.weights, item);
   if (!args.palm_direction.empty())
     options.palm = PalmConstraint{parse_vector3(args.palm_direction, "--palm-direction"), args.palm_cone};
   if (std::isfinite(args.table_height))

@@ -72,6 +72,10 @@ void run(benchmark::State& state, const std::string& hand_path, RefinementSolver
   state.counters["median_penetration_mm"] = median(penetration);
   state.counters["median_polish_ms"] = median(polish_ms);  // CPU time of the refinement alone
   state.counters["median_iterations"] = median(iterations);
+  std::vector<double> per_iteration;
+  for (size_t i = 0; i < polish_ms.size(); ++i)
+    if (iterations[i] > 0) per_iteration.push_back(polish_ms[i] / iterations[i]);
+  state.counters["median_ms_per_iteration"] = median(per_iteration);
 }
 
 const char* kAllegro = "allegro_hand/allegro_hand_left.urdf";
@@ -90,11 +94,17 @@ BENCHMARK_CAPTURE(run, allegro_explore_only_2000, kAllegro, RefinementSolver::kE
 BENCHMARK_CAPTURE(run, barrett_slsqp, "barrett_hand/bhand_model.urdf", RefinementSolver::kNlopt, "LD_SLSQP",
                   200)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, barrett_ipopt, "barrett_hand/bhand_model.urdf", RefinementSolver::kIpopt, "", 200)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, shadow_slsqp, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kNlopt,
                   "LD_SLSQP", 200)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, shadow_ipopt, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_slsqp, "leap_hand/leap_hand_right.urdf", RefinementSolver::kNlopt, "LD_SLSQP",
                   200)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, leap_ipopt, "leap_hand/leap_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -81,6 +81,7 @@ std::string synthesis_options_json(const SynthesisOptions& options) {
                          {"link_penetration", options.link_penetration},
                          {"weights",
                           {{"force_closure", w.force_closure},
+                           {"force_closure_rank", w.force_closure_rank},
                            {"contact_distance", w.contact_distance},
                            {"hand_penetration", w.hand_penetration},
                            {"joint_limits", w.joint_limits},

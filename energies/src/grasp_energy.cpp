@@ -102,6 +102,8 @@ GraspEnergy GraspEnergy::with_default_terms(const HandModel& hand, const ObjectF
                                             const EnergyWeights& weights) {
   GraspEnergy energy(hand, object);
   energy.add(std::make_shared<ForceClosureTerm>(), weights.force_closure);
+  if (weights.force_closure_rank > 0.0)
+    energy.add(std::make_shared<ForceClosureRankTerm>(), weights.force_closure_rank);
   energy.add(std::make_shared<ContactDistanceTerm>(), weights.contact_distance);
   energy.add(std::shared_ptr<const EnergyTerm>(HandPenetrationTerm::from_point_cloud(hand)),
              weights.hand_penetration);

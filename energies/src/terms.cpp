@@ -47,6 +47,43 @@ void ForceClosureTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Vector
   }
 }
 
+ForceClosureRankTerm::ForceClosureRankTerm(double threshold) : threshold_(threshold) {
+  require_input(
+      std::isfinite(threshold) && threshold > 0.0,
+      "force closure rank: the eigenvalue threshold must be positive, got " + std::to_string(threshold));
+}
+
+void ForceClosureRankTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
+                                    Eigen::Ref<Eigen::MatrixXd>* jacobian) const {
+  const Eigen::Vector3d com = input.object.centre_of_mass();
+  const double inverse_scale = 1.0 / input.object.length_scale();
+  std::vector<Eigen::Vector3d> arms;
+  Eigen::Matrix<double, 6, 6> GGt = Eigen::Matrix<double, 6, 6>::Zero();
+  for (const LinkPoint& contact : input.contacts) {
+    const Eigen::Vector3d arm = (input.data.X_WL[contact.link] * contact.p_L - com) * inverse_scale;
+    Eigen::Matrix<double, 6, 3> G_i;
+    G_i << Eigen::Matrix3d::Identity(), skew(arm);
+    GGt += G_i * G_i.transpose();
+    arms.push_back(arm);
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(GGt);
+  if (jacobian) jacobian->setZero();
+  Eigen::Matrix3Xd J_WC;
+  for (int k = 0; k < 6; ++k) {
+    r[k] = std::max(threshold_ - eigen.eigenvalues()[k], 0.0);
+    if (!jacobian || r[k] == 0.0) continue;
+    // Hellmann-Feynman: d eig = v^T d(G G^T) v, and v^T G_i G_i^T v = |w_i|^2 with w_i = v_f + v_t x a_i,
+    // so d eig / d a_i = 2 w_i^T [v_t]x; r_k = threshold - eig_k decreases by that.
+    const Eigen::Vector3d v_force = eigen.eigenvectors().col(k).head<3>();
+    const Eigen::Vector3d v_torque = eigen.eigenvectors().col(k).tail<3>();
+    for (size_t i = 0; i < input.contacts.size(); ++i) {
+      const Eigen::Vector3d w = v_force + v_torque.cross(arms[i]);
+      point_jacobian(input.hand, input.data, input.contacts[i].link, input.contacts[i].p_L, J_WC);
+      jacobian->row(k) -= 2.0 * inverse_scale * (w.transpose() * skew(v_torque)) * J_WC;
+    }
+  }
+}
+
 void ContactDistanceTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
                                    Eigen::Ref<Eigen::MatrixXd>* jacobian) const {
   Eigen::Matrix3Xd J_WC;

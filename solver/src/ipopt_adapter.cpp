@@ -227,8 +227,9 @@ IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd&
   // Ipopt refuses an unknown name or a value of the wrong type by returning false (and printing why);
   // a refused option must not pass silently. Integers also fill real options ("tol=0" reads as one).
   const auto refused = [](const std::string& key, const std::string& value) {
-    return InputError("ipopt option " + key + "=" + value +
-                      ": not an Ipopt option, or a value of the wrong type or out of range (Ipopt printed why)");
+    return InputError(
+        "ipopt option " + key + "=" + value +
+        ": not an Ipopt option, or a value of the wrong type or out of range (Ipopt printed why)");
   };
   for (const auto& [key, value] : options.string_options)
     if (!ipopt.SetStringValue(key, value)) throw refused(key, value);

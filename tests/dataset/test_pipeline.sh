@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # dexsynth dataset build/filter from the command line: the same bytes on 1 thread, 2 threads, 2 shards
 # (run at the same time) and mpirun -np 2; a build killed with SIGKILL at several moments and started
-# again ends with the same file; an unwritable output fails at once.
+# again ends with the same file; an unwritable output and an unknown --weight fail at once.
 # Usage: test_pipeline.sh DEXSYNTH HAND_URDF WORK_DIR WITH_MPI(ON|OFF)
 set -euo pipefail
 dexsynth=$1 hand=$2 work=$3 with_mpi=${4:-OFF}
@@ -58,4 +58,10 @@ if "$dexsynth" dataset build "${common[@]}" --out /proc/dexsynth-not-writable 2>
   fail "an unwritable output was accepted"
 fi
 grep -q "cannot be created\|not writable" "$work/error.txt" || fail "unclear error: $(cat "$work/error.txt")"
+# A misspelt energy weight is refused with the terms it could have meant.
+if "$dexsynth" dataset build "${common[@]}" --weight force_closure_rnak=10 --out "$work/w" 2> "$work/error.txt"; then
+  fail "an unknown --weight term was accepted"
+fi
+grep -q "unknown term 'force_closure_rnak'.*force_closure_rank" "$work/error.txt" ||
+  fail "unclear error: $(cat "$work/error.txt")"
 echo "test_pipeline: all checks passed"

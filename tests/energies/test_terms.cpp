@@ -67,6 +67,7 @@ std::vector<std::shared_ptr<const EnergyTerm>> all_terms(const HandModel& model,
     probes.push_back({model.point_cloud().link[k], model.point_cloud().p_L.row(k).transpose()});
   const PalmFrame palm = estimate_palm_frame(model);
   return {std::make_shared<ForceClosureTerm>(),
+          std::make_shared<ForceClosureRankTerm>(10.0),  // above every eigenvalue here: all six rows active
           std::make_shared<ContactDistanceTerm>(),
           std::shared_ptr<const EnergyTerm>(HandPenetrationTerm::from_point_cloud(model, 0.002)),
           std::make_shared<JointLimitTerm>(),
@@ -259,6 +260,41 @@ TEST(ForceClosure, ZeroForARegularTetrahedronPositiveForOneSidedAndOriginInvaria
                                                    centre + 0.05 * Eigen::Vector3d(1, 1, 0).normalized()};
     // Two inward normals on one side: |sum c|^2 = |(-1,0,0) + (-1,-1,0)/sqrt2|^2 = 2 + sqrt2.
     EXPECT_NEAR(force_closure(model, sphere, world_contacts(model, one_side)), 2 + std::sqrt(2.0), 1e-12);
+  }
+}
+
+Eigen::VectorXd rank_residuals(const HandModel& model, const ObjectField& object,
+                               const std::vector<LinkPoint>& contacts) {
+  HandData data(model);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(model.num_independent());
+  forward_kinematics(model, data, model.full_from_independent(q));
+  Eigen::VectorXd r(6);
+  ForceClosureRankTerm(0.01).evaluate(TermInput{model, data, q, object, contacts}, r, nullptr);
+  return r;
+}
+
+// Closed forms: for contacts at a regular tetrahedron's vertices, |a_i| = s about the centre, G G^T =
+// diag(4 I, 8 s^2 / 3 I) (sum a_i = 0, sum a_i a_i^T = 4 s^2 / 3 I); collinear contacts leave the rotation
+// about their line unresisted (one eigenvalue 0).
+TEST(ForceClosureRank, ClosedFormsForTetrahedraAndCollinearContacts) {
+  const HandModel& model = hand("demo");
+  for (const Eigen::Vector3d& centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.3, -0.2, 0.5)}) {
+    const SphereField sphere(centre, 0.05);  // length scale = radius
+    for (const double s : {1.0, 0.05}) {
+      std::vector<Eigen::Vector3d> tetrahedron;
+      for (const Eigen::Vector3d& v : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1, -1, -1),
+                                       Eigen::Vector3d(-1, 1, -1), Eigen::Vector3d(-1, -1, 1)})
+        tetrahedron.push_back(centre + s * 0.05 * v.normalized());
+      const Eigen::VectorXd r = rank_residuals(model, sphere, world_contacts(model, tetrahedron));
+      const double rotational = std::max(0.01 - 8.0 * s * s / 3.0, 0.0);
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(r[k], rotational, 1e-12) << "s = " << s;
+      for (int k = 3; k < 6; ++k) EXPECT_NEAR(r[k], 0.0, 1e-12) << "s = " << s;
+    }
+    const std::vector<Eigen::Vector3d> opposite = {centre + Eigen::Vector3d(0.05, 0, 0),
+                                                   centre - Eigen::Vector3d(0.05, 0, 0)};
+    const Eigen::VectorXd r = rank_residuals(model, sphere, world_contacts(model, opposite));
+    EXPECT_NEAR(r.maxCoeff(), 0.01, 1e-12);  // the zero eigenvalue
+    EXPECT_NEAR(force_closure(model, sphere, world_contacts(model, opposite)), 0.0, 1e-24);
   }
 }
 

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/energies/object_model_field.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
 #include "dexsynth/solver/synthesis.h"
 #include "test_support.h"
@@ -71,11 +72,48 @@ TEST(Synthesis, IpoptStagnationStopKeepsTheEnergyOfALongPolish) {
     EXPECT_EQ(stopped.grasps[i].summary.status, "solved_to_acceptable_level");
   }
   std::cout << "stagnation stop: median energy " << median(energy_stopped) << " after "
-            << median(iterations_stopped) << " iterations (" << stopped.seconds << " s); without: "
-            << median(energy_long) << " after " << median(iterations_long) << " (" << long_polish.seconds
-            << " s)\n";
+            << median(iterations_stopped) << " iterations (" << stopped.seconds
+            << " s); without: " << median(energy_long) << " after " << median(iterations_long) << " ("
+            << long_polish.seconds << " s)\n";
   EXPECT_LT(median(iterations_stopped), median(iterations_long));
   EXPECT_LE(median(energy_stopped), 1.05 * median(energy_long));
+}
+
+// The optional DFC rank term enters the energy only with a positive weight, and the energy recorded for it
+// is the term evaluated afresh at the grasp (Barrett on the ContactDB apple: three contacts, where about a
+// third of the grasps end with the term active).
+TEST(Synthesis, RankTermJoinsTheEnergyWithItsWeight) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[2].second);
+  const ObjectModel apple =
+      ObjectModel::from_mesh_file(testing::shared_assets() / "objects/contactdb/apple/apple.stl");
+  const ObjectModelField field(apple, DistanceMode::kCached);
+  Random random(1);
+  const SynthesisObject object{field, apple.sample_surface(2048, random)};
+  SynthesisOptions options;
+  options.num_grasps = 16;
+  options.seed = 11;
+  const SynthesisResult without = synthesize(hand, object, options);
+  EXPECT_EQ(std::count(without.term_names.begin(), without.term_names.end(), "force_closure_rank"), 0);
+  options.weights.force_closure_rank = 1e3;
+  const SynthesisResult with = synthesize(hand, object, options);
+  const auto found = std::find(with.term_names.begin(), with.term_names.end(), "force_closure_rank");
+  ASSERT_NE(found, with.term_names.end());
+  const size_t column = found - with.term_names.begin();
+  const ContactCandidates candidates =
+      ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed);
+  int active = 0;
+  for (const SynthesizedGrasp& grasp : with.grasps) {
+    HandData data(hand);
+    const Eigen::VectorXd q = hand.independent_from_full(grasp.q_full);
+    forward_kinematics(hand, data, grasp.q_full);
+    const std::vector<LinkPoint> contacts = candidates.select(grasp.contacts);
+    Eigen::VectorXd r(6);
+    ForceClosureRankTerm().evaluate(TermInput{hand, data, q, field, contacts}, r, nullptr);
+    active += r.squaredNorm() > 0.0;
+    EXPECT_NEAR(grasp.terms[column], 1e3 * r.squaredNorm(), 1e-9 * std::max(1.0, grasp.terms[column]));
+  }
+  std::cout << "rank term active at " << active << " of " << with.grasps.size() << " grasps\n";
+  EXPECT_GT(active, 0);  // else the comparison above says nothing
 }
 
 // A per-hand contact file replaces the automatic candidates: the grasps touch the sphere at its points

@@ -35,6 +35,7 @@ struct ContactCandidates {
 /// around a 4 cm sphere (tests/solver/test_synthesis.cpp): median contact gap 0.7 mm, penetration 0.5 mm.
 struct EnergyWeights {
   double force_closure = 1.0;
+  double force_closure_rank = 0.0;  ///< DFC's rank term (ForceClosureRankTerm); 0 leaves it out
   double contact_distance = 1e5;
   double hand_penetration = 1e5;
   double joint_limits = 1e2;

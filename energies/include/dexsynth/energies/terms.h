@@ -52,6 +52,22 @@ class ForceClosureTerm final : public EnergyTerm {
                 Eigen::Ref<Eigen::MatrixXd>* jacobian) const override;
 };
 
+/// DFC's rank term: r_k = max(0, threshold - eig_k(G G^T)), k = 1..6, with G = [I ... I; [a_1]x ... [a_n]x]
+/// the grasp matrix over the scaled arms a_i = (x_i - com) / L. Force closure needs G of full rank; ||G c||^2
+/// alone is also zero for degenerate sets such as two opposite contacts (collinear: one eigenvalue is zero).
+/// Optional (EnergyWeights::force_closure_rank): DexGraspNet leaves it out.
+class ForceClosureRankTerm final : public EnergyTerm {
+ public:
+  explicit ForceClosureRankTerm(double threshold = 0.01);
+  std::string name() const override { return "force_closure_rank"; }
+  int num_residuals(const HandModel&, int) const override { return 6; }
+  void evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
+                Eigen::Ref<Eigen::MatrixXd>* jacobian) const override;
+
+ private:
+  double threshold_;
+};
+
 /// Contact distance: r_i = phi(x_i), the signed distance of each contact point to the surface.
 class ContactDistanceTerm final : public EnergyTerm {
  public:
