@@ -18,7 +18,7 @@ option(DEXSYNTH_WITH_RENDERING "Build `dexsynth render` (MuJoCo offscreen render
 
 set(DEXSYNTH_SIM_SOURCES
   src/sim_object.cpp src/protocol.cpp src/grasp_controller.cpp src/scene.cpp src/validator.cpp
-  src/grasp_file.cpp src/hdf5_table.cpp src/closing.cpp src/results_file.cpp src/collision.cpp)
+  src/grasp_file.cpp src/hdf5_table.cpp src/closing.cpp src/results_file.cpp src/collision.cpp src/blas.cpp)
 if(DEXSYNTH_WITH_RENDERING)
   if(NOT (DEXSYNTH_OSMESA_LIBRARY AND DEXSYNTH_OSMESA_INCLUDE_DIR AND PNG_FOUND))
     message(FATAL_ERROR "DEXSYNTH_WITH_RENDERING needs libosmesa6-dev and libpng-dev")
@@ -32,7 +32,7 @@ message(STATUS "dexsynth: rendering ${DEXSYNTH_WITH_RENDERING}")
 dexsynth_add_module(sim
   SOURCES ${DEXSYNTH_SIM_SOURCES}
   PUBLIC dexsynth::kinematics dexsynth::geometry Eigen3::Eigen
-  PRIVATE mujoco::mujoco ccd tinyxml2::tinyxml2 nlohmann_json::nlohmann_json TBB::tbb hdf5::hdf5)
+  PRIVATE mujoco::mujoco ccd ${CMAKE_DL_LIBS} tinyxml2::tinyxml2 nlohmann_json::nlohmann_json TBB::tbb hdf5::hdf5)
 if(DEXSYNTH_WITH_RENDERING)
   target_include_directories(dexsynth_sim PRIVATE ${DEXSYNTH_OSMESA_INCLUDE_DIR})
   target_link_libraries(dexsynth_sim PRIVATE ${DEXSYNTH_OSMESA_LIBRARY} PNG::PNG)

@@ -68,9 +68,10 @@ Fixture& fixture(const std::string& label, const std::string& protocol) {
 }
 
 void BM_Validate(benchmark::State& state, const std::string& hand, const std::string& protocol,
-                 bool reuse_closing, bool warm_collision) {
+                 bool reuse_closing, bool faster_mujoco) {
   Fixture& f = fixture(hand, protocol);
-  set_warm_started_convex_collision(warm_collision);
+  set_warm_started_convex_collision(faster_mujoco);
+  set_simd_blas(faster_mujoco);
   ValidateOptions options;
   options.reuse_closing = reuse_closing;
   size_t next = 0;
@@ -80,6 +81,7 @@ void BM_Validate(benchmark::State& state, const std::string& hand, const std::st
     next = (next + 1) % f.grasps.size();
   }
   set_warm_started_convex_collision(true);
+  set_simd_blas(true);
   state.SetItemsProcessed(state.iterations());
   state.counters["held"] = f.held;
 }
@@ -88,13 +90,14 @@ void register_all() {
   for (const char* hand : {"demo", "allegro", "shadow", "leap", "barrett", "inspire"})
     for (const char* protocol : {"paper", "paper_mujoco_collision", "strict", "strict_mujoco_collision",
                                  "strict_close_per_direction"}) {
-      // strict_close_per_direction: strict with ValidateOptions::reuse_closing off; *_mujoco_collision:
-      // MuJoCo's own convex collision instead of the warm-started one (dexsynth/sim/collision.h). Both
-      // give the same results (tested): they are the befores of those changes.
+      // strict_close_per_direction: strict with ValidateOptions::reuse_closing off; *_mujoco_own:
+      // MuJoCo's own convex collision and mju_addToScl / mju_sqrMatTD instead of the warm-started
+      // collision and the AVX ones (dexsynth/sim/collision.h). Both give the same results (tested): they
+      // are the befores of those changes.
       const std::string name(protocol);
       const std::string preset = name.substr(0, name.find('_'));
       const bool reuse = name.find("close_per_direction") == std::string::npos;
-      const bool warm = name.find("mujoco_collision") == std::string::npos;
+      const bool warm = name.find("mujoco_own") == std::string::npos;
       benchmark::RegisterBenchmark((std::string("Validate/") + hand + "/" + protocol).c_str(), BM_Validate,
                                    std::string(hand), preset, reuse, warm)
           ->Unit(benchmark::kMillisecond)

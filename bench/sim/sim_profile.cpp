@@ -166,6 +166,7 @@ int main(int argc, char** argv) {
       std::string text[2];
       for (int on = 0; on < 2; ++on) {
         set_warm_started_convex_collision(on);
+        set_simd_blas(on);
         const auto t0 = std::chrono::steady_clock::now();
         const GraspResult r = validate_grasp(scene, data, grasps[i]);
         seconds[on] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -21,10 +21,17 @@ namespace {
 
 // Support queries remembered per geom pair and side; MPR asks a few dozen at most.
 constexpr int kRemembered = 96;
+// Calls for which a query that tied climbs from hull vertex 0 directly.
+constexpr std::uint8_t kColdCalls = 8;
 
 struct PairMemory {
   std::array<std::array<std::int32_t, kRemembered>, 2> start{};
+  std::array<std::array<std::uint8_t, kRemembered>, 2> cold{};  // calls left to climb from 0 directly
   std::array<int, 2> count{0, 0};
+  // The separating axis found at the last call (world frame), and where its support climbs ended.
+  std::array<mjtNum, 3> axis{0, 0, 0};
+  bool has_axis = false;
+  std::array<int, 2> axis_start{0, 0};
 };
 
 // Per thread: one scene's mjData at a time (validate_batch keeps one per thread). A stale entry (another
@@ -43,6 +50,7 @@ struct Object {
   int geom;
   mjtNum margin;
   std::int32_t* start;  // kRemembered entries: the end of each query at the previous call
+  std::uint8_t* cold;   // kRemembered entries: calls left for which that query climbs from 0 directly
   int remembered;       // how many of them are valid
   int query = 0;        // queries answered in this call
   int last = 0;         // the previous query's end, local id
@@ -101,8 +109,12 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
         }
         return std::pair<int, mjtNum>(local, top);
       };
+      const bool indexed = o->query < kRemembered;
       int start = o->query < o->remembered ? o->start[o->query] : o->last;
       if (start < 0 || start >= numvert) start = 0;
+      // A query that tied recently climbs from 0 directly for a few calls (ties recur where a face
+      // touches), so that ties cost MuJoCo's one climb, not two.
+      if (indexed && o->cold[o->query] > 0) --o->cold[o->query], start = 0;
       auto [local, top] = climb(start);
       if (start != 0) {
         // The maximum is the same from any start unless vertices tie: MPR asks for the support along
@@ -113,6 +125,7 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
         for (int i = vert_edgeadr[local], id; (id = edge_localid[i]) >= 0; ++i)
           if (dot_of(id) >= top - tolerance) {
             std::tie(local, top) = climb(0);
+            if (indexed) o->cold[o->query] = kColdCalls;
             break;
           }
       }
@@ -132,6 +145,81 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
   mju_addTo3(out->v, d->geom_xpos + 3 * g);
 }
 
+// max over geom g of n . x (n in world), for a box or a convex mesh; `start` is where a mesh's climb
+// begins and is left where it ended. A mesh's greedy climb can stop short of the maximum by float
+// rounding of its vertices (measured: 1.3e-9 m at a 5 cm hull), far below the test's tolerance.
+mjtNum support_value(const mjModel* m, const mjData* d, int g, const mjtNum n[3], int& start) {
+  mjtNum local[3];
+  mju_rotVecMatT(local, n, d->geom_xmat + 9 * g);
+  const mjtNum* size = m->geom_size + 3 * g;
+  mjtNum top;
+  if (m->geom_type[g] == mjGEOM_BOX) {
+    top = std::abs(local[0]) * size[0] + std::abs(local[1]) * size[1] + std::abs(local[2]) * size[2];
+  } else {
+    const int mesh = m->geom_dataid[g];
+    const float* vert = m->mesh_vert + 3 * m->mesh_vertadr[mesh];
+    const int graph = m->mesh_graphadr[mesh];
+    auto dot_of = [&](const float* v) { return local[0] * v[0] + local[1] * v[1] + local[2] * v[2]; };
+    if (graph < 0) {
+      top = -mjMAXVAL;
+      for (int i = 0; i < m->mesh_vertnum[mesh]; ++i) top = std::max(top, dot_of(vert + 3 * i));
+    } else {
+      const int numvert = m->mesh_graph[graph];
+      const int* vert_edgeadr = m->mesh_graph + graph + 2;
+      const int* vert_globalid = m->mesh_graph + graph + 2 + numvert;
+      const int* edge_localid = m->mesh_graph + graph + 2 + 2 * numvert;
+      if (start < 0 || start >= numvert) start = 0;
+      top = dot_of(vert + 3 * vert_globalid[start]);
+      bool change = true;
+      while (change) {
+        change = false;
+        for (int i = vert_edgeadr[start], id; (id = edge_localid[i]) >= 0; ++i) {
+          const mjtNum dot = dot_of(vert + 3 * vert_globalid[id]);
+          if (dot > top) top = dot, start = id, change = true;
+        }
+      }
+    }
+  }
+  return mju_dot3(n, d->geom_xpos + 3 * g) + top;
+}
+
+// True when a plane normal to one of a few axes (the pair's last separating axis, the line between the
+// geoms' centres, a box's face normals) separates the two geoms by more than `margin` plus a tolerance
+// far above rounding: then MPR, which reports penetration only, finds none either, and is skipped.
+bool separated(const mjModel* m, const mjData* d, int g1, int g2, mjtNum margin, PairMemory& pair) {
+  const mjtNum tolerance = 1e-5 * (m->geom_rbound[g1] + m->geom_rbound[g2]);
+  auto gap = [&](const mjtNum n[3]) {
+    const mjtNum minus[3] = {-n[0], -n[1], -n[2]};
+    return -support_value(m, d, g2, minus, pair.axis_start[1]) -
+           support_value(m, d, g1, n, pair.axis_start[0]);
+  };
+  auto try_axis = [&](const mjtNum n[3]) {
+    if (gap(n) <= margin + tolerance) return false;
+    mju_copy3(pair.axis.data(), n);
+    pair.has_axis = true;
+    return true;
+  };
+  if (pair.has_axis && try_axis(pair.axis.data())) return true;
+  pair.has_axis = false;
+  mjtNum n[3];
+  mju_sub3(n, d->geom_xpos + 3 * g2, d->geom_xpos + 3 * g1);
+  if (mju_normalize3(n) < mjMINVAL) return false;
+  if (try_axis(n)) return true;
+  const mjtNum centre[3] = {n[0], n[1], n[2]};
+  for (int side = 0; side < 2; ++side) {
+    const int g = side == 0 ? g1 : g2;
+    if (m->geom_type[g] != mjGEOM_BOX) continue;
+    const mjtNum* R = d->geom_xmat + 9 * g;
+    for (int k = 0; k < 3; ++k) {
+      const mjtNum axis[3] = {R[k], R[3 + k], R[6 + k]};
+      const mjtNum sign = mju_dot3(axis, centre) >= 0 ? 1.0 : -1.0;
+      const mjtNum a[3] = {sign * axis[0], sign * axis[1], sign * axis[2]};
+      if (try_axis(a)) return true;
+    }
+  }
+  return false;
+}
+
 CollisionFunction g_mujoco_convex = nullptr;  // MuJoCo's mjc_Convex, as found in its table
 bool g_installed = false;
 std::mutex g_mutex;
@@ -147,8 +235,9 @@ int convex(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2, mj
     memory.pairs.clear();
   }
   PairMemory& pair = memory.pairs[(static_cast<std::uint64_t>(g1) << 32) | static_cast<std::uint32_t>(g2)];
-  Object obj1{m, d, g1, margin, pair.start[0].data(), pair.count[0]};
-  Object obj2{m, d, g2, margin, pair.start[1].data(), pair.count[1]};
+  if (separated(m, d, g1, g2, margin, pair)) return 0;
+  Object obj1{m, d, g1, margin, pair.start[0].data(), pair.cold[0].data(), pair.count[0]};
+  Object obj2{m, d, g2, margin, pair.start[1].data(), pair.cold[1].data(), pair.count[1]};
 
   ccd_t ccd;
   CCD_INIT(&ccd);

@@ -368,7 +368,8 @@ TEST(StrictClosingReuse, GivesTheSameBitsAsClosingAgainPerDirection) {
   std::cout << held << " of " << Q.rows() << " held\n";
 }
 
-// The warm-started convex collision (dexsynth/sim/collision.h) against MuJoCo's own: every result of
+// The warm-started convex collision and the AVX mju_addToScl / mju_sqrMatTD (dexsynth/sim/collision.h)
+// against MuJoCo's own: every result of
 // grasps bit for bit, on a box-and-mesh hand (Allegro) and a mesh hand (Inspire), around the mug's
 // 16 convex pieces (whose flat faces make MPR's support queries tie) and the apple. Without the
 // fallback to MuJoCo's climb on ties this differs on most grasps.
@@ -415,6 +416,34 @@ TEST(WarmStartedConvexCollision, GivesMuJoCosResultsBitForBit) {
       }
     }
     EXPECT_GT(contacts, 0) << urdf << " " << name;  // the grasps touch the object: collisions ran
+  }
+}
+
+// The AVX mju_addToScl and mju_sqrMatTD against the library's own functions, bit for bit, on random
+// matrices with zeros (which MuJoCo skips), with and without the diagonal, for the sizes MuJoCo uses.
+TEST(SimdBlas, SameBitsAsTheLibrarysFunctions) {
+  if (!set_simd_blas(true)) GTEST_SKIP() << "no AVX";
+  Random random(11);
+  auto fill = [&](std::vector<double>& v) {
+    for (double& x : v) x = random.uniform(0.0, 1.0) < 0.4 ? 0.0 : random.uniform(-2.0, 2.0);
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    const int nr = 1 + trial % 41, nc = 1 + (trial * 7) % 45;
+    std::vector<double> mat(nr * nc), diag(nr), ours(nc * nc, 1.0), theirs(nc * nc, 2.0);
+    fill(mat);
+    fill(diag);
+    const bool with_diag = trial % 2 == 0;
+    mju_sqrMatTD(ours.data(), mat.data(), with_diag ? diag.data() : nullptr, nr, nc);
+    library_mju_sqrMatTD(theirs.data(), mat.data(), with_diag ? diag.data() : nullptr, nr, nc);
+    ASSERT_EQ(0, std::memcmp(ours.data(), theirs.data(), ours.size() * sizeof(double))) << nr << " x " << nc;
+    std::vector<double> res(nc), vec(nc);
+    fill(res);
+    fill(vec);
+    std::vector<double> res2 = res;
+    const double scl = random.uniform(-3.0, 3.0);
+    mju_addToScl(res.data(), vec.data(), scl, nc);
+    library_mju_addToScl(res2.data(), vec.data(), scl, nc);
+    ASSERT_EQ(0, std::memcmp(res.data(), res2.data(), res.size() * sizeof(double))) << nc;
   }
 }
 

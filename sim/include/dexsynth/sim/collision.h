@@ -26,4 +26,15 @@ bool set_warm_started_convex_collision(bool on);
 /// Whether the replacement is installed.
 bool warm_started_convex_collision();
 
+/// MuJoCo's mju_addToScl (res[i] += vec[i] * scl), the inner loop of its dense constraint projection and
+/// Newton Hessian, is defined in libdexsynth_sim.so (blas.cpp) and so replaces the library's for MuJoCo's
+/// own calls: four elements at a time with AVX, each still one IEEE multiply then one add (no fused
+/// multiply-add), so the same bits. On by default where the CPU has AVX; off, the library's own runs.
+/// Returns whether it is now on. Process-wide: do not switch while other threads simulate.
+bool set_simd_blas(bool on);
+bool simd_blas();
+/// The library's own mju_addToScl and mju_sqrMatTD (for tests).
+void library_mju_addToScl(double* res, const double* vec, double scl, int n);
+void library_mju_sqrMatTD(double* res, const double* mat, const double* diag, int nr, int nc);
+
 }  // namespace dexsynth
