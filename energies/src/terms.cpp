@@ -1,6 +1,8 @@
 #include "dexsynth/energies/terms.h"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -177,6 +179,55 @@ void TablePlaneTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd
   }
 }
 
+namespace {
+
+/// The hand at q = 0 clamped into the limits (fingers straight in most URDFs) blended towards the middle
+/// of every range by `towards_middle`, in the palm link's frame: each fingertip, and the base of its finger.
+struct FingerPoses {
+  std::vector<Eigen::Vector3d> tip_P, root_P;
+};
+FingerPoses finger_poses(const HandModel& hand, int palm_link, double towards_middle) {
+  const Eigen::VectorXd lower = hand.independent_lower(), upper = hand.independent_upper();
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(hand.num_independent());
+  for (int i = HandModel::kNumVirtual; i < q.size(); ++i)
+    if (std::isfinite(lower[i]) && std::isfinite(upper[i]))
+      q[i] = (1 - towards_middle) * std::clamp(0.0, lower[i], upper[i]) +
+             towards_middle * 0.5 * (lower[i] + upper[i]);
+  HandData data(hand);
+  forward_kinematics(hand, data, hand.full_from_independent(q));
+  const Eigen::Isometry3d X_PW = data.X_WL[palm_link].inverse();
+  FingerPoses poses;
+  for (const FingerTip& tip : hand.finger_tips()) {
+    int root = tip.finger_link;
+    while (hand.link(root).parent >= 0 && hand.link(root).parent != palm_link) root = hand.link(root).parent;
+    poses.tip_P.push_back(X_PW * data.X_WL[tip.tip_link].translation());
+    poses.root_P.push_back(X_PW * data.X_WL[root].translation());
+  }
+  return poses;
+}
+
+/// When the straight fingers point in opposing directions (their unit directions average to less than
+/// half a unit), the sum over fingers of each tip's motion from straight to mid-range, less its part along
+/// its own finger. Otherwise nothing.
+std::optional<Eigen::Vector3d> approach_from_opposed_fingers(const HandModel& hand, int palm_link) {
+  if (hand.finger_tips().size() < 2) return std::nullopt;
+  const FingerPoses straight = finger_poses(hand, palm_link, 0.0),
+                    middle = finger_poses(hand, palm_link, 1.0);
+  Eigen::Vector3d mean_direction = Eigen::Vector3d::Zero(), approach = Eigen::Vector3d::Zero();
+  for (size_t f = 0; f < straight.tip_P.size(); ++f) {
+    const Eigen::Vector3d finger = straight.tip_P[f] - straight.root_P[f];
+    if (finger.norm() < 1e-9) return std::nullopt;
+    const Eigen::Vector3d along = finger.normalized();
+    mean_direction += along / static_cast<double>(straight.tip_P.size());
+    const Eigen::Vector3d motion = middle.tip_P[f] - straight.tip_P[f];
+    approach += motion - motion.dot(along) * along;
+  }
+  if (mean_direction.norm() >= 0.5 || approach.norm() < 1e-9) return std::nullopt;
+  return approach.normalized();
+}
+
+}  // namespace
+
 PalmFrame estimate_palm_frame(const HandModel& hand) {
   PalmFrame palm;
   palm.link = hand.base_link();
@@ -244,6 +295,10 @@ PalmFrame estimate_palm_frame(const HandModel& hand) {
     if (spread[0] < 0.6 * spread[1] && std::abs(thinnest.dot(approach)) > 0.5)
       approach = thinnest.dot(approach) > 0 ? thinnest : Eigen::Vector3d(-thinnest);
   }
+  // Fingers that stand on the palm pointing in opposite directions (Barrett: two on one side, one on the
+  // other, straight out at q = 0) leave "towards the fingertips" meaningless; there each finger's own
+  // closing motion, less its part along the finger, points over the palm.
+  if (const auto over_palm = approach_from_opposed_fingers(hand, palm.link)) approach = *over_palm;
   if (approach.norm() > 1e-9) palm.approach_P = approach.normalized();
   return palm;
 }

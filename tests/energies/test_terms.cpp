@@ -338,6 +338,24 @@ TEST(PalmFrame, DemoHandApproachesAlongPlusX) {
   EXPECT_GT(std::abs(estimate_palm_frame(hand("leap_right")).approach_P.z()), 0.99);
 }
 
+// The palm normals read off the URDFs (the face of the palm link the fingers flex towards): Allegro +x,
+// LEAP -z (palm_lower), ShadowHand -y (palm), Inspire -x (hand_base_link), and Barrett +z: its three
+// fingers are mounted on the top of base_link (joint origins at z = 0.04 to 0.075) and stand straight out
+// sideways at q = 0, two towards +y and one towards -y, then flex up over the palm. The estimate once
+// pointed Barrett's palm along -y, 72 degrees off.
+TEST(PalmFrame, SharedHandsFaceTheirPalmNormals) {
+  const std::map<std::string, Eigen::Vector3d> normals = {
+      {"allegro_left", Eigen::Vector3d::UnitX()},  {"allegro_right", Eigen::Vector3d::UnitX()},
+      {"leap_right", -Eigen::Vector3d::UnitZ()},   {"shadow_right", -Eigen::Vector3d::UnitY()},
+      {"shadow_left", -Eigen::Vector3d::UnitY()},  {"inspire_right", -Eigen::Vector3d::UnitX()},
+      {"inspire_left", -Eigen::Vector3d::UnitX()}, {"barrett", Eigen::Vector3d::UnitZ()}};
+  for (const auto& [label, normal_P] : normals) {
+    const Eigen::Vector3d approach_P = estimate_palm_frame(hand(label)).approach_P;
+    const double degrees = std::acos(std::clamp(approach_P.dot(normal_P), -1.0, 1.0)) * 180.0 / M_PI;
+    EXPECT_LT(degrees, 30.0) << label << ": approach " << approach_P.transpose();
+  }
+}
+
 TEST(Ranking, SortsByEnergyWithNanLast) {
   EXPECT_EQ(rank_by_energy({3.0, NAN, 1.0, 2.0, 1.0}), (std::vector<int>{2, 4, 3, 0, 1}));
 }
