@@ -22,6 +22,12 @@ namespace {
 
 using AddToScl = void (*)(mjtNum*, const mjtNum*, mjtNum, int);
 using SqrMatTD = void (*)(mjtNum*, const mjtNum*, const mjtNum*, int, int);
+using Dot = mjtNum (*)(const mjtNum*, const mjtNum*, int);
+
+Dot library_dot() {
+  static const Dot function = reinterpret_cast<Dot>(dlsym(RTLD_NEXT, "mju_dot"));
+  return function;
+}
 
 SqrMatTD library_sqr_mat_td() {
   static const SqrMatTD function = reinterpret_cast<SqrMatTD>(dlsym(RTLD_NEXT, "mju_sqrMatTD"));
@@ -67,10 +73,41 @@ __attribute__((target("avx"))) void sqr_mat_td_avx(mjtNum* res, const mjtNum* ma
     for (int k = i + 1; k < nc; ++k) res[i * nc + k] = res[k * nc + i];
 }
 
+// MuJoCo 2.2.2's mju_dot (SSE2 build): four running sums a0..a3 over elements 4k, 4k+1, 4k+2, 4k+3
+// (two per register), then (a2 + a0) + (a3 + a1), then the n % 4 remaining products summed left to
+// right and added. One AVX register holds the four sums: the same additions in the same order.
+__attribute__((target("avx"))) mjtNum dot_avx(const mjtNum* vec1, const mjtNum* vec2, int n) {
+  mjtNum res = 0;
+  int i = 0;
+  if (n >= 4) {
+    __m256d sum = _mm256_setzero_pd();
+    for (; i + 4 <= n; i += 4)
+      sum = _mm256_add_pd(sum, _mm256_mul_pd(_mm256_loadu_pd(vec2 + i), _mm256_loadu_pd(vec1 + i)));
+    alignas(32) mjtNum a[4];
+    _mm256_store_pd(a, sum);
+    res = (a[2] + a[0]) + (a[3] + a[1]);
+  }
+  switch (n - i) {
+    case 3:
+      res += (vec1[i] * vec2[i] + vec1[i + 1] * vec2[i + 1]) + vec1[i + 2] * vec2[i + 2];
+      break;
+    case 2:
+      res += vec1[i] * vec2[i] + vec1[i + 1] * vec2[i + 1];
+      break;
+    case 1:
+      res += vec1[i] * vec2[i];
+      break;
+    default:
+      break;
+  }
+  return res;
+}
+
 }  // namespace
 
 bool set_simd_blas(bool on) {
-  g_simd = on && g_has_avx && library_add_to_scl() != nullptr && library_sqr_mat_td() != nullptr;
+  g_simd = on && g_has_avx && library_add_to_scl() != nullptr && library_sqr_mat_td() != nullptr &&
+           library_dot() != nullptr;
   return g_simd;
 }
 
@@ -79,6 +116,7 @@ bool simd_blas() { return g_simd && g_has_avx; }
 void library_mju_addToScl(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
   library_add_to_scl()(res, vec, scl, n);
 }
+mjtNum library_mju_dot(const mjtNum* vec1, const mjtNum* vec2, int n) { return library_dot()(vec1, vec2, n); }
 void library_mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag, int nr, int nc) {
   library_sqr_mat_td()(res, mat, diag, nr, nc);
 }
@@ -104,4 +142,10 @@ extern "C" void mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag,
   } else {
     dexsynth::library_sqr_mat_td()(res, mat, diag, nr, nc);
   }
+}
+
+extern "C" mjtNum mju_dot(const mjtNum* vec1, const mjtNum* vec2, int n) {
+  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx)
+    return dexsynth::dot_avx(vec1, vec2, n);
+  return dexsynth::library_dot()(vec1, vec2, n);
 }

@@ -444,6 +444,11 @@ TEST(SimdBlas, SameBitsAsTheLibrarysFunctions) {
     mju_addToScl(res.data(), vec.data(), scl, nc);
     library_mju_addToScl(res2.data(), vec.data(), scl, nc);
     ASSERT_EQ(0, std::memcmp(res.data(), res2.data(), res.size() * sizeof(double))) << nc;
+    for (int n = 0; n <= nc; ++n) {
+      const double ours_dot = mju_dot(res.data(), vec.data(), n),
+                   theirs_dot = library_mju_dot(res.data(), vec.data(), n);
+      ASSERT_EQ(0, std::memcmp(&ours_dot, &theirs_dot, sizeof(double))) << n;
+    }
   }
 }
 

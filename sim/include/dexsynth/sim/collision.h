@@ -35,6 +35,7 @@ bool set_simd_blas(bool on);
 bool simd_blas();
 /// The library's own mju_addToScl and mju_sqrMatTD (for tests).
 void library_mju_addToScl(double* res, const double* vec, double scl, int n);
+double library_mju_dot(const double* vec1, const double* vec2, int n);
 void library_mju_sqrMatTD(double* res, const double* mat, const double* diag, int nr, int nc);
 
 }  // namespace dexsynth
