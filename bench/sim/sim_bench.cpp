@@ -88,10 +88,10 @@ void BM_Validate(benchmark::State& state, const std::string& hand, const std::st
 
 void register_all() {
   for (const char* hand : {"demo", "allegro", "shadow", "leap", "barrett", "inspire"})
-    for (const char* protocol : {"paper", "paper_mujoco_collision", "strict", "strict_mujoco_collision",
-                                 "strict_close_per_direction"}) {
+    for (const char* protocol :
+         {"paper", "paper_mujoco_own", "strict", "strict_mujoco_own", "strict_close_per_direction"}) {
       // strict_close_per_direction: strict with ValidateOptions::reuse_closing off; *_mujoco_own:
-      // MuJoCo's own convex collision and mju_addToScl / mju_sqrMatTD instead of the warm-started
+      // MuJoCo's own convex collision and mju_addToScl / mju_sqrMatTD / mju_dot instead of the warm-started
       // collision and the AVX ones (dexsynth/sim/collision.h). Both give the same results (tested): they
       // are the befores of those changes.
       const std::string name(protocol);
