@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Synthesis quality on real hands and objects: N grasps per (hand, object) with `dexsynth generate`, then
-# a summary (docs/SYNTHESIS.md records a run). Usage: scripts/evaluate_synthesis.sh OUT_DIR [N] [OBJECTS...]
+# a summary (docs/SYNTHESIS.md records a run). Usage: [HANDS="..."] scripts/evaluate_synthesis.sh OUT_DIR [N] [OBJECTS...]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 assets="${DEXSYNTH_ASSETS:-$root/../shared/assets}"
@@ -14,8 +14,9 @@ if [[ ${#objects[@]} -eq 0 ]]; then
            contactdb/lightbulb contactdb/mouse contactdb/mug contactdb/spheremedium contactdb/teapot
            contactdb/toothpaste contactdb/torusmedium contactdb/waterbottle contactdb/alarmclock)
 fi
-hands=(allegro_hand/allegro_hand_left.urdf barrett_hand/bhand_model.urdf shadow_hand/shadow_hand_right.urdf
-       leap_hand/leap_hand_right.urdf)
+# HANDS="barrett_hand/bhand_model.urdf ..." evaluates only those (paths under hands/).
+read -r -a hands <<< "${HANDS:-allegro_hand/allegro_hand_left.urdf barrett_hand/bhand_model.urdf \
+shadow_hand/shadow_hand_right.urdf leap_hand/leap_hand_right.urdf}"
 mkdir -p "$out"
 for hand in "${hands[@]}"; do
   for object in "${objects[@]}"; do
