@@ -4,13 +4,16 @@
 // Run: sim_profile HAND.urdf OBJECT [GRASPS.h5] [--protocol paper|strict] [--max N] [--compare]
 //                  [--dump FILE]
 //   without GRASPS.h5: place_and_close at 8 seeded orientations, as sim_bench.
-//   --compare: validate every grasp with MuJoCo's own convex collision and with the warm-started one
-//     (dexsynth/sim/collision.h) and report every grasp whose results differ in any bit.
+//   --compare [--repeat K]: validate every grasp with MuJoCo's own convex collision and BLAS and with
+//     the faster ones (dexsynth/sim/collision.h), alternating, K times each; report every grasp whose
+//     results differ in any bit, and the CPU time of each (least of the K runs per grasp).
 //   --dump: every grasp's results, full precision, one line each (to compare builds with diff).
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -61,6 +64,12 @@ void wrap_all(std::integer_sequence<int, A...>) {
   (wrap_row<A>(std::make_integer_sequence<int, mjNGEOMTYPES>{}), ...);
 }
 
+double thread_seconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
 mjtNum now_us() {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now().time_since_epoch())
       .count();
@@ -102,9 +111,12 @@ int main(int argc, char** argv) {
   std::string grasps_path, protocol = "paper", dump;
   int max_grasps = 1 << 30;
   bool compare = false;
+  int repeat = 1;
   for (int i = 3; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--compare"))
       compare = true;
+    else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc)
+      repeat = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc)
       dump = argv[++i];
     else if (!std::strcmp(argv[i], "--protocol") && i + 1 < argc)
@@ -159,30 +171,42 @@ int main(int argc, char** argv) {
   }
 
   if (compare) {
+    // Alternating per grasp, `repeat` times each, the least thread CPU time of each kept: the machine
+    // is shared, and a burst of load then slows one run, not one variant.
     SimData data(scene);
     int differ = 0, held[2] = {0, 0};
     double seconds[2] = {0, 0};
     for (size_t i = 0; i < grasps.size(); ++i) {
       std::string text[2];
-      for (int on = 0; on < 2; ++on) {
-        set_warm_started_convex_collision(on);
-        set_simd_blas(on);
-        const auto t0 = std::chrono::steady_clock::now();
-        const GraspResult r = validate_grasp(scene, data, grasps[i]);
-        seconds[on] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        held[on] += r.success;
-        text[on] = describe(r);
-      }
+      double best[2] = {1e30, 1e30};
+      for (int k = 0; k < repeat; ++k)
+        for (int on = 0; on < 2; ++on) {
+          set_warm_started_convex_collision(on);
+          set_simd_blas(on);
+          const double t0 = thread_seconds();
+          const GraspResult r = validate_grasp(scene, data, grasps[i]);
+          best[on] = std::min(best[on], thread_seconds() - t0);
+          const std::string t = describe(r);
+          if (k == 0) {
+            held[on] += r.success;
+            text[on] = t;
+          } else if (t != text[on]) {
+            std::printf("grasp %zu: a repeated run differs\n", i);
+            ++differ;
+          }
+        }
+      seconds[0] += best[0];
+      seconds[1] += best[1];
       if (text[0] != text[1]) {
         ++differ;
-        std::printf("grasp %zu differs:\n  mujoco: %s\n  warm:   %s\n", i, text[0].c_str(), text[1].c_str());
+        std::printf("grasp %zu differs:\n  mujoco: %s\n  faster: %s\n", i, text[0].c_str(), text[1].c_str());
       }
     }
     std::printf(
-        "compare %s: %zu grasps, %d differ; held %d (MuJoCo's collision) %d (warm-started); %.3f s vs "
-        "%.3f s (%.2fx)\n",
+        "compare %s: %zu grasps, %d differ; held %d (MuJoCo's own) %d (faster); CPU %.3f s vs %.3f s, "
+        "%.2f vs %.2f validations/s (%.2fx)\n",
         protocol.c_str(), grasps.size(), differ, held[0], held[1], seconds[0], seconds[1],
-        seconds[0] / seconds[1]);
+        grasps.size() / seconds[0], grasps.size() / seconds[1], seconds[0] / seconds[1]);
     return differ ? 1 : 0;
   }
   if (!dump.empty()) {
