@@ -1,6 +1,9 @@
 #include "dexsynth/energies/hand_collision.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+#include <numeric>
 
 #include "dexsynth/geometry/convex_hull.h"
 
@@ -13,6 +16,18 @@ double LinkHull::depth(const Eigen::Vector3d& p_L, Eigen::Vector3d* normal_L) co
   return value;
 }
 
+double LinkHull::depth_above(const Eigen::Vector3d& p_L, double floor, Eigen::Vector3d* normal_L) const {
+  double value = std::numeric_limits<double>::infinity();
+  Eigen::Index face = 0;
+  for (Eigen::Index f = 0; f < offsets.size(); ++f) {
+    const double slack = offsets[f] - normals_L.row(f).dot(p_L);
+    if (slack < value) value = slack, face = f;
+    if (value <= floor) return value;  // the depth can only fall further
+  }
+  if (normal_L) *normal_L = normals_L.row(face).transpose();
+  return value;
+}
+
 namespace {
 
 LinkHull hull_of(const LinkGeometry& piece) {
@@ -21,13 +36,29 @@ LinkHull hull_of(const LinkGeometry& piece) {
   for (int v = 0; v < mesh.num_vertices(); ++v)
     points_L.row(v) = (piece.X_LG * Eigen::Vector3d(mesh.vertices.row(v))).transpose();
   const TriangleMesh hull = convex_hull_of(points_L);
-  LinkHull out;
-  out.normals_L.resize(hull.num_faces(), 3);
-  out.offsets.resize(hull.num_faces());
-  for (int f = 0; f < hull.num_faces(); ++f) {
+  // One half-space per plane (the triangles of a flat side, a box face or a cylinder cap, share it), the
+  // largest sides first: they are the likeliest to show a point outside, which ends depth_above early.
+  std::vector<int> order(hull.num_faces());
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<double> areas(hull.num_faces());
+  for (int f = 0; f < hull.num_faces(); ++f) areas[f] = hull.face_area_vector(f).norm();
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return areas[a] > areas[b]; });
+  std::vector<Eigen::Vector3d> normals;
+  std::vector<double> offsets;
+  for (const int f : order) {
     const Eigen::Vector3d n = hull.face_area_vector(f).normalized();
-    out.normals_L.row(f) = n.transpose();
-    out.offsets[f] = n.dot(Eigen::Vector3d(hull.vertices.row(hull.faces(f, 0))));
+    const double d = n.dot(Eigen::Vector3d(hull.vertices.row(hull.faces(f, 0))));
+    bool seen = false;
+    for (size_t g = 0; g < normals.size() && !seen; ++g)
+      seen = (normals[g] - n).squaredNorm() < 1e-18 && std::abs(offsets[g] - d) < 1e-12;
+    if (!seen) normals.push_back(n), offsets.push_back(d);
+  }
+  LinkHull out;
+  out.normals_L.resize(static_cast<Eigen::Index>(normals.size()), 3);
+  out.offsets.resize(static_cast<Eigen::Index>(normals.size()));
+  for (size_t f = 0; f < normals.size(); ++f) {
+    out.normals_L.row(static_cast<Eigen::Index>(f)) = normals[f].transpose();
+    out.offsets[static_cast<Eigen::Index>(f)] = offsets[f];
   }
   out.centre_L = 0.5 * (hull.min_corner() + hull.max_corner());
   out.radius = (hull.vertices.rowwise() - out.centre_L.transpose()).rowwise().norm().maxCoeff();
@@ -39,8 +70,19 @@ LinkHull hull_of(const LinkGeometry& piece) {
 HandCollisionModel::HandCollisionModel(const HandModel& hand) {
   const int n = hand.num_links();
   hulls_.resize(n);
-  for (int i = 0; i < n; ++i)
+  link_spheres_L_.assign(n, Eigen::Vector4d(0, 0, 0, -1));
+  for (int i = 0; i < n; ++i) {
     for (const LinkGeometry& piece : hand.link(i).collisions) hulls_[i].push_back(hull_of(piece));
+    if (hulls_[i].empty()) continue;
+    // A sphere around the hulls' spheres: centred on their mean centre, out to the farthest of them.
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (const LinkHull& hull : hulls_[i]) centre += hull.centre_L / static_cast<double>(hulls_[i].size());
+    double radius = 0.0;
+    for (const LinkHull& hull : hulls_[i])
+      radius = std::max(radius, (hull.centre_L - centre).norm() + hull.radius);
+    link_spheres_L_[i] << centre, radius;
+    links_with_hulls_.push_back(i);
+  }
 
   // Rigid bodies: a link joined to its parent by a fixed joint moves with it.
   std::vector<int> body(n);
@@ -71,18 +113,30 @@ HandCollisionModel::HandCollisionModel(const HandModel& hand) {
   }
 }
 
-double HandCollisionModel::deepest(const HandData& data, const Eigen::Vector3d& p_W, int probe_link,
-                                   int& link, Eigen::Vector3d& normal_W) const {
-  double best = -std::numeric_limits<double>::infinity();
+std::vector<Eigen::Vector4d> HandCollisionModel::world_spheres(const HandData& data) const {
+  std::vector<Eigen::Vector4d> spheres_W(link_spheres_L_.size());
+  for (size_t b = 0; b < link_spheres_L_.size(); ++b) {
+    const Eigen::Vector4d& sphere_L = link_spheres_L_[b];
+    spheres_W[b] << data.X_WL[b] * Eigen::Vector3d(sphere_L.head<3>()), sphere_L[3];
+  }
+  return spheres_W;
+}
+
+double HandCollisionModel::deepest(const HandData& data, const std::vector<Eigen::Vector4d>& spheres_W,
+                                   const Eigen::Vector3d& p_W, const std::vector<int>& links, int& link,
+                                   Eigen::Vector3d& normal_W) const {
+  double best = 0.0;  // only depths inside a hull count
   link = -1;
-  for (int b = 0; b < static_cast<int>(hulls_.size()); ++b) {
-    if (hulls_[b].empty() || (probe_link >= 0 && !checked_[probe_link][b])) continue;
+  for (const int b : links) {
+    // Every hull sphere of the link lies inside the link's sphere: a point outside it is outside them all.
+    const double radius = spheres_W[b][3];
+    if ((p_W - spheres_W[b].head<3>()).squaredNorm() > radius * radius) continue;
     const Eigen::Isometry3d& X_WB = data.X_WL[b];
     const Eigen::Vector3d p_B = X_WB.linear().transpose() * (p_W - X_WB.translation());
     for (const LinkHull& hull : hulls_[b]) {
       if ((p_B - hull.centre_L).squaredNorm() > hull.radius * hull.radius) continue;
       Eigen::Vector3d normal_B;
-      const double depth = hull.depth(p_B, &normal_B);
+      const double depth = hull.depth_above(p_B, best, &normal_B);
       if (depth > best) best = depth, link = b, normal_W = X_WB.linear() * normal_B;
     }
   }
@@ -93,11 +147,13 @@ void ObjectInHandTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Vector
                                 Eigen::Ref<Eigen::MatrixXd>* jacobian) const {
   if (jacobian) jacobian->setZero();
   Eigen::Matrix3Xd J_WB;
+  const std::vector<Eigen::Vector4d> spheres_W = collision_.world_spheres(input.data);
   for (Eigen::Index j = 0; j < points_.rows(); ++j) {
     const Eigen::Vector3d o_W = points_.row(j).transpose();
     int link;
     Eigen::Vector3d normal_W;
-    const double depth = collision_.deepest(input.data, o_W, -1, link, normal_W);
+    const double depth =
+        collision_.deepest(input.data, spheres_W, o_W, collision_.links_with_hulls(), link, normal_W);
     r[j] = std::max(depth, 0.0);
     if (!jacobian || depth <= 0.0) continue;
     // The point is fixed in the world; the hull moves with its link: depth changes by +n . (link velocity).
@@ -106,16 +162,46 @@ void ObjectInHandTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Vector
   }
 }
 
+SelfPenetrationTerm::SelfPenetrationTerm(const HandCollisionModel& collision, std::vector<LinkPoint> probes)
+    : collision_(collision), probes_(std::move(probes)) {
+  int num_links = 0;
+  for (const LinkPoint& probe : probes_) num_links = std::max(num_links, probe.link + 1);
+  std::vector<Eigen::Vector3d> lower(num_links, Eigen::Vector3d::Constant(INFINITY)),
+      upper(num_links, Eigen::Vector3d::Constant(-INFINITY));
+  for (const LinkPoint& probe : probes_) {
+    lower[probe.link] = lower[probe.link].cwiseMin(probe.p_L);
+    upper[probe.link] = upper[probe.link].cwiseMax(probe.p_L);
+  }
+  probe_spheres_L_.assign(num_links, Eigen::Vector4d(0, 0, 0, -1));
+  for (int a = 0; a < num_links; ++a)
+    if (lower[a].x() <= upper[a].x())
+      probe_spheres_L_[a] << 0.5 * (lower[a] + upper[a]), 0.5 * (upper[a] - lower[a]).norm();
+}
+
 void SelfPenetrationTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
                                    Eigen::Ref<Eigen::MatrixXd>* jacobian) const {
   if (jacobian) jacobian->setZero();
   Eigen::Matrix3Xd J_WA, J_WB;
+  const std::vector<Eigen::Vector4d> spheres_W = collision_.world_spheres(input.data);
+  // Per probe link, the links it is checked against whose spheres meet the sphere around its probes.
+  std::vector<std::vector<int>> candidates(probe_spheres_L_.size());
+  for (size_t a = 0; a < probe_spheres_L_.size(); ++a) {
+    if (probe_spheres_L_[a][3] < 0.0) continue;
+    const Eigen::Vector3d centre_W = input.data.X_WL[a] * Eigen::Vector3d(probe_spheres_L_[a].head<3>());
+    for (const int b : collision_.links_with_hulls()) {
+      const double reach = probe_spheres_L_[a][3] + spheres_W[b][3];
+      if (collision_.checks(static_cast<int>(a), b) &&
+          (centre_W - spheres_W[b].head<3>()).squaredNorm() <= reach * reach)
+        candidates[a].push_back(b);
+    }
+  }
   for (size_t k = 0; k < probes_.size(); ++k) {
     const LinkPoint& probe = probes_[k];
     const Eigen::Vector3d p_W = input.data.X_WL[probe.link] * probe.p_L;
     int link;
     Eigen::Vector3d normal_W;
-    const double depth = collision_.deepest(input.data, p_W, probe.link, link, normal_W);
+    const double depth =
+        collision_.deepest(input.data, spheres_W, p_W, candidates[probe.link], link, normal_W);
     r[k] = std::max(depth, 0.0);
     if (!jacobian || depth <= 0.0) continue;
     // Depth = d - n . p_B: it grows as the probe moves against the face normal relative to the hull.

@@ -321,6 +321,58 @@ TEST(HandCollision, DepthsAndPairsOnTheDemoHand) {
   EXPECT_FALSE(collision.checks(distal, distal));
 }
 
+// The link-penetration terms cull links by bounding spheres and stop a hull's faces early; against a
+// brute-force depth over every hull of every link they are checked against, at random poses of every
+// shared hand, the residuals agree to rounding (coplanar faces are merged, so the chosen normal may differ
+// in the last bits).
+TEST(HandCollision, CulledTermsMatchBruteForceDepths) {
+  for (const std::string& label :
+       {"allegro_left", "barrett", "shadow_right", "leap_right", "inspire_right"}) {
+    const HandModel& model = hand(label);
+    const HandCollisionModel& collision = collision_model(model);
+    std::vector<LinkPoint> cloud;
+    for (int k = 0; k < model.point_cloud().size(); ++k)
+      cloud.push_back({model.point_cloud().link[k], model.point_cloud().p_L.row(k).transpose()});
+    Random random(21);
+    Points3 object_points(200, 3);
+    for (int j = 0; j < 200; ++j)
+      object_points.row(j) = (0.08 * random.uniform() * random.unit_vector()).transpose();
+    const SelfPenetrationTerm self(collision, cloud);
+    const ObjectInHandTerm object_in_hand(collision, object_points);
+    const SphereField sphere(Eigen::Vector3d::Zero(), 0.03);
+    HandData data(model);
+    const auto brute_force = [&](const Eigen::Vector3d& p_W, int probe_link) {
+      double deepest = 0.0;
+      for (int b = 0; b < model.num_links(); ++b) {
+        if (probe_link >= 0 && !collision.checks(probe_link, b)) continue;
+        for (const LinkHull& hull : collision.hulls(b))
+          deepest = std::max(deepest, hull.depth(data.X_WL[b].inverse() * p_W, nullptr));
+      }
+      return deepest;
+    };
+    int active = 0;
+    for (int s = 0; s < 40; ++s) {
+      const Eigen::VectorXd q = configuration_near(model, Eigen::Vector3d::Zero(), random);
+      forward_kinematics(model, data, model.full_from_independent(q));
+      const TermInput input{model, data, q, sphere, {}};
+      Eigen::VectorXd r_self(cloud.size()), r_object(object_points.rows());
+      self.evaluate(input, r_self, nullptr);
+      object_in_hand.evaluate(input, r_object, nullptr);
+      for (size_t k = 0; k < cloud.size(); ++k) {
+        const double expected = brute_force(data.X_WL[cloud[k].link] * cloud[k].p_L, cloud[k].link);
+        ASSERT_NEAR(r_self[k], expected, 1e-12) << label << " probe " << k;
+        active += expected > 0.0;
+      }
+      for (Eigen::Index j = 0; j < object_points.rows(); ++j) {
+        const double expected = brute_force(object_points.row(j).transpose(), -1);
+        ASSERT_NEAR(r_object[j], expected, 1e-12) << label << " object point " << j;
+        active += expected > 0.0;
+      }
+    }
+    EXPECT_GT(active, 0) << label << ": no point inside any hull, the comparison says nothing";
+  }
+}
+
 TEST(PalmFrame, DemoHandApproachesAlongPlusX) {
   const PalmFrame palm = estimate_palm_frame(hand("demo"));
   EXPECT_EQ(hand("demo").link(palm.link).name, "palm");

@@ -20,6 +20,9 @@ struct LinkHull {
 
   /// How deep p_L lies inside (min over faces of d_i - n_i . p; negative outside), and that face's normal.
   double depth(const Eigen::Vector3d& p_L, Eigen::Vector3d* normal_L) const;
+  /// The same depth where it exceeds `floor`; otherwise some value <= floor, found as soon as one face shows
+  /// it (most probes near a link are outside it, and a face or two says so). `normal_L` is set only then.
+  double depth_above(const Eigen::Vector3d& p_L, double floor, Eigen::Vector3d* normal_L) const;
 };
 
 class HandCollisionModel {
@@ -32,14 +35,22 @@ class HandCollisionModel {
   /// fixed joints are one body), not parent and child bodies, and not already overlapping at the canonical
   /// configuration (overlaps built into the URDF are not the solver's to remove).
   bool checks(int probe_link, int hull_link) const { return checked_[probe_link][hull_link]; }
-  /// Deepest penetration of world point p_W into any hull of `link` (given its pose), or of any link when
-  /// `link` < 0 (skipping links `checks(probe_link, .)` excludes when probe_link >= 0). Returns the depth
-  /// (<= 0 when outside everything), and the link and world normal of the face it is measured to.
-  double deepest(const HandData& data, const Eigen::Vector3d& p_W, int probe_link, int& link,
+  /// Each link's bounding sphere (of all its hulls) in the world at `data`'s pose: centre xyz, radius
+  /// (radius < 0 for links without hulls). One per evaluation: `deepest` culls whole links with it.
+  std::vector<Eigen::Vector4d> world_spheres(const HandData& data) const;
+  /// The links that have hulls.
+  const std::vector<int>& links_with_hulls() const { return links_with_hulls_; }
+  /// Deepest penetration of world point p_W into the hulls of `links` (a link whose sphere in `spheres_W`
+  /// misses p_W is not visited). Returns the depth when p_W is inside some hull, with the link and world
+  /// normal of the face it is measured to; otherwise -1 (not a distance) and link -1.
+  double deepest(const HandData& data, const std::vector<Eigen::Vector4d>& spheres_W,
+                 const Eigen::Vector3d& p_W, const std::vector<int>& links, int& link,
                  Eigen::Vector3d& normal_W) const;
 
  private:
   std::vector<std::vector<LinkHull>> hulls_;
+  std::vector<Eigen::Vector4d> link_spheres_L_;  ///< per link: centre (link frame), radius; -1 if no hulls
+  std::vector<int> links_with_hulls_;
   std::vector<std::vector<bool>> checked_;
 };
 
@@ -61,8 +72,7 @@ class ObjectInHandTerm final : public EnergyTerm {
 /// Self-penetration: r_k = max(0, depth of hand probe k inside the hulls of links it is checked against).
 class SelfPenetrationTerm final : public EnergyTerm {
  public:
-  SelfPenetrationTerm(const HandCollisionModel& collision, std::vector<LinkPoint> probes)
-      : collision_(collision), probes_(std::move(probes)) {}
+  SelfPenetrationTerm(const HandCollisionModel& collision, std::vector<LinkPoint> probes);
   std::string name() const override { return "self_penetration"; }
   int num_residuals(const HandModel&, int) const override { return static_cast<int>(probes_.size()); }
   void evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
@@ -71,6 +81,7 @@ class SelfPenetrationTerm final : public EnergyTerm {
  private:
   const HandCollisionModel& collision_;
   std::vector<LinkPoint> probes_;
+  std::vector<Eigen::Vector4d> probe_spheres_L_;  ///< per link: a sphere around its probes (radius -1: none)
 };
 
 }  // namespace dexsynth
