@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <mutex>
+#include <vector>
 
 #include <mujoco/mujoco.h>
 
@@ -23,6 +24,12 @@ namespace {
 using AddToScl = void (*)(mjtNum*, const mjtNum*, mjtNum, int);
 using SqrMatTD = void (*)(mjtNum*, const mjtNum*, const mjtNum*, int, int);
 using Dot = mjtNum (*)(const mjtNum*, const mjtNum*, int);
+using SolveM2 = void (*)(const mjModel*, mjData*, mjtNum*, const mjtNum*, int);
+
+SolveM2 library_solve_m2() {
+  static const SolveM2 function = reinterpret_cast<SolveM2>(dlsym(RTLD_NEXT, "mj_solveM2"));
+  return function;
+}
 
 Dot library_dot() {
   static const Dot function = reinterpret_cast<Dot>(dlsym(RTLD_NEXT, "mju_dot"));
@@ -40,7 +47,11 @@ AddToScl library_add_to_scl() {
 }
 
 std::atomic<bool> g_simd{true};
-const bool g_has_avx = __builtin_cpu_supports("avx");
+// A static initialiser runs before libgcc's CPU model is set up: initialise it first.
+const bool g_has_avx = [] {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx") != 0;
+}();
 
 __attribute__((target("avx"))) void add_to_scl_avx(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
   const __m256d s = _mm256_set1_pd(scl);
@@ -103,11 +114,50 @@ __attribute__((target("avx"))) mjtNum dot_avx(const mjtNum* vec1, const mjtNum* 
   return res;
 }
 
+// MuJoCo 2.2.2's mj_solveM2 (x = sqrt(inv(D)) inv(L') y for n vectors of nv; read off its machine code):
+// copy y to x; per vector, for i = nv-1 down to 0, unless dof i is simple (dof_simplenum) or tmp = x[i]
+// is zero, x[j] -= qLD[adr++] * tmp along i's parent chain from adr = dof_Madr[i] + 1; then x[i] *=
+// qLDiagSqrtInv[i]. Four vectors at a time, one per AVX lane, transposed into a scratch block: the same
+// operations per vector, and a lane whose tmp is zero keeps its x (as MuJoCo skips it).
+__attribute__((target("avx"))) void solve_m2_avx(const mjModel* m, mjData* d, mjtNum* x, const mjtNum* y,
+                                                 int n) {
+  const int nv = m->nv;
+  const int *parent = m->dof_parentid, *madr = m->dof_Madr, *simple = m->dof_simplenum;
+  const mjtNum *qLD = d->qLD, *sqrt_inv = d->qLDiagSqrtInv;
+  thread_local std::vector<mjtNum> scratch;
+  scratch.resize(4 * static_cast<size_t>(nv) + 4);
+  mjtNum* block = scratch.data();
+  const __m256d zero = _mm256_setzero_pd();
+  int v = 0;
+  for (; v + 4 <= n; v += 4) {
+    const mjtNum* in = y + static_cast<size_t>(v) * nv;
+    for (int i = 0; i < nv; ++i)
+      for (int lane = 0; lane < 4; ++lane) block[4 * i + lane] = in[lane * nv + i];
+    for (int i = nv - 1; i >= 0; --i) {
+      if (simple[i]) continue;
+      const __m256d tmp = _mm256_loadu_pd(block + 4 * i);
+      const __m256d live = _mm256_cmp_pd(tmp, zero, _CMP_NEQ_UQ);  // tmp != 0 or NaN
+      if (_mm256_movemask_pd(live) == 0) continue;
+      int adr = madr[i] + 1;
+      for (int j = parent[i]; j >= 0; j = parent[j]) {
+        const __m256d xj = _mm256_loadu_pd(block + 4 * j);
+        const __m256d updated = _mm256_sub_pd(xj, _mm256_mul_pd(_mm256_set1_pd(qLD[adr++]), tmp));
+        _mm256_storeu_pd(block + 4 * j, _mm256_blendv_pd(xj, updated, live));
+      }
+    }
+    mjtNum* out = x + static_cast<size_t>(v) * nv;
+    for (int i = 0; i < nv; ++i)
+      for (int lane = 0; lane < 4; ++lane) out[lane * nv + i] = block[4 * i + lane] * sqrt_inv[i];
+  }
+  if (v < n)
+    library_solve_m2()(m, d, x + static_cast<size_t>(v) * nv, y + static_cast<size_t>(v) * nv, n - v);
+}
+
 }  // namespace
 
 bool set_simd_blas(bool on) {
   g_simd = on && g_has_avx && library_add_to_scl() != nullptr && library_sqr_mat_td() != nullptr &&
-           library_dot() != nullptr;
+           library_dot() != nullptr && library_solve_m2() != nullptr;
   return g_simd;
 }
 
@@ -117,6 +167,9 @@ void library_mju_addToScl(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
   library_add_to_scl()(res, vec, scl, n);
 }
 mjtNum library_mju_dot(const mjtNum* vec1, const mjtNum* vec2, int n) { return library_dot()(vec1, vec2, n); }
+void library_mj_solveM2(const mjModel* m, mjData* d, mjtNum* x, const mjtNum* y, int n) {
+  library_solve_m2()(m, d, x, y, n);
+}
 void library_mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag, int nr, int nc) {
   library_sqr_mat_td()(res, mat, diag, nr, nc);
 }
@@ -148,4 +201,12 @@ extern "C" mjtNum mju_dot(const mjtNum* vec1, const mjtNum* vec2, int n) {
   if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx)
     return dexsynth::dot_avx(vec1, vec2, n);
   return dexsynth::library_dot()(vec1, vec2, n);
+}
+
+extern "C" void mj_solveM2(const mjModel* m, mjData* d, mjtNum* x, const mjtNum* y, int n) {
+  // x and y are distinct arrays in MuJoCo's one call (mj_projectConstraint: scratch from efc_J).
+  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx && x != y)
+    dexsynth::solve_m2_avx(m, d, x, y, n);
+  else
+    dexsynth::library_solve_m2()(m, d, x, y, n);
 }

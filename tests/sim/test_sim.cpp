@@ -452,6 +452,31 @@ TEST(SimdBlas, SameBitsAsTheLibrarysFunctions) {
   }
 }
 
+// The AVX mj_solveM2 against the library's, bit for bit, on a real hand's factorised mass matrix
+// (ShadowHand: long chains, simple and non-simple dofs) with right-hand sides holding +0 and -0.
+TEST(SimdBlas, SolveM2SameBitsAsTheLibrarys) {
+  if (!set_simd_blas(true)) GTEST_SKIP() << "no AVX";
+  const HandModel hand =
+      HandModel::from_urdf(testing::shared_assets() / "hands/shadow_hand/shadow_hand_right.urdf");
+  const SimScene scene = SimScene::build(hand, testing::box_object({0.04, 0.04, 0.04}), Protocol::paper());
+  SimData data(scene);
+  mjData* d = data.get();
+  const mjModel* m = scene.model();
+  Random random(5);
+  for (int i = 0; i < m->nq; ++i) d->qpos[i] = random.uniform(-0.5, 0.5);
+  mj_forward(m, d);  // factorises M into qLD
+  for (int n : {1, 3, 4, 5, 9, 37}) {
+    std::vector<double> y(static_cast<size_t>(n) * m->nv), ours(y.size(), 1.0), theirs(y.size(), 2.0);
+    for (double& v : y) {
+      const double u = random.uniform(0.0, 1.0);
+      v = u < 0.15 ? 0.0 : u < 0.3 ? -0.0 : random.uniform(-1.0, 1.0);  // -0: a skipped lane must keep it
+    }
+    mj_solveM2(m, d, ours.data(), y.data(), n);
+    library_mj_solveM2(m, d, theirs.data(), y.data(), n);
+    ASSERT_EQ(0, std::memcmp(ours.data(), theirs.data(), ours.size() * sizeof(double))) << n;
+  }
+}
+
 TEST_F(DemoHandSim, WrongSizedQIsAnInputError) {
   const SimScene scene = SimScene::build(*hand_, testing::box_object({0.04, 0.04, 0.04}), Protocol::paper());
   SimData data(scene);

@@ -7,14 +7,19 @@
 // the largest single cost of a validation. The replacement runs the same MPR with the same parameters
 // and returns the same vertex from each support query, but starts the climb where the same query of the
 // same geom pair ended at the previous call (the previous time step, when nothing moved much), so it
-// usually takes one neighbourhood scan instead of a walk across the hull. The greedy climb ends at a
-// local maximum of a linear function over the vertices of a convex polytope's edge graph, which is the
-// global maximum, whatever the start: the support point, and so every contact, is the same (up to exact
-// ties between two vertices, which real meshes do not produce; tested bit for bit against MuJoCo's own
-// function on real grasps and random poses).
+// usually takes one neighbourhood scan instead of a walk across the hull. A greedy climb over a convex
+// polytope's edge graph ends at the maximum whatever the start, except where vertices tie or nearly tie
+// (MPR's directions are normals of faces built from earlier support points, so faces tie exactly; float
+// rounding of the hull vertices makes the graph non-convex at about 3e-8 of its size): where any
+// neighbour of the end lies within 1e-6 x rbound of it, the query climbs again from vertex 0 as MuJoCo
+// does. Pairs that a plane clearly separates skip MPR (which finds no penetration there either). Tested
+// bit for bit against MuJoCo's own function on real grasps (test_sim, sim_profile --compare).
 //
 // Installed by SimScene::build (process-wide, once: MuJoCo's collision table is global); only when the
 // loaded library is 2.2.2 and its table holds one function for box-mesh and mesh-mesh, as 2.2.2 does.
+
+struct mjModel_;
+struct mjData_;
 
 namespace dexsynth {
 
@@ -26,16 +31,18 @@ bool set_warm_started_convex_collision(bool on);
 /// Whether the replacement is installed.
 bool warm_started_convex_collision();
 
-/// MuJoCo's mju_addToScl (res[i] += vec[i] * scl), the inner loop of its dense constraint projection and
-/// Newton Hessian, is defined in libdexsynth_sim.so (blas.cpp) and so replaces the library's for MuJoCo's
-/// own calls: four elements at a time with AVX, each still one IEEE multiply then one add (no fused
-/// multiply-add), so the same bits. On by default where the CPU has AVX; off, the library's own runs.
-/// Returns whether it is now on. Process-wide: do not switch while other threads simulate.
+/// MuJoCo's mju_sqrMatTD, mju_addToScl and mju_dot (its dense constraint projection J M^-1 J' and Newton
+/// Hessian) and mj_solveM2 (the projection's back-substitution) are defined in libdexsynth_sim.so
+/// (blas.cpp) and so replace the library's for MuJoCo's own calls: with AVX, every product and sum in the
+/// library's order (no fused multiply-add, which rounds once), so the same bits. On by default where the CPU
+/// has AVX; off, the library's own runs. Returns whether it is now on. Process-wide: do not switch while
+/// other threads simulate.
 bool set_simd_blas(bool on);
 bool simd_blas();
 /// The library's own mju_addToScl and mju_sqrMatTD (for tests).
 void library_mju_addToScl(double* res, const double* vec, double scl, int n);
 double library_mju_dot(const double* vec1, const double* vec2, int n);
+void library_mj_solveM2(const mjModel_* m, mjData_* d, double* x, const double* y, int n);
 void library_mju_sqrMatTD(double* res, const double* mat, const double* diag, int nr, int nc);
 
 }  // namespace dexsynth
