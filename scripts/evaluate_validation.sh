@@ -5,6 +5,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 assets="${DEXSYNTH_ASSETS:-$root/../shared/assets}"
+dexsynth="${DEXSYNTH:-$root/build/apps/dexsynth}"  # DEXSYNTH=PATH runs another build
 dir="${1:?usage: evaluate_validation.sh GRASP_DIR [PROTOCOLS...]}"
 shift
 protocols=("$@")
@@ -19,7 +20,7 @@ for protocol in "${protocols[@]}"; do
     object=${base##*__}
     result="$dir/$base.valid.$protocol.h5"
     [[ -f "$result" ]] && continue
-    "$root/build/apps/dexsynth" validate --hand "$assets/hands/${hand_files[$hand]}" \
+    "$dexsynth" validate --hand "$assets/hands/${hand_files[$hand]}" \
       --object "$assets/objects/contactdb/$object/$object.stl" --protocol "$protocol" --in "$file" --out "$result.tmp" \
       && mv "$result.tmp" "$result"
   done
