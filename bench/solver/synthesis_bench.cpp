@@ -45,7 +45,7 @@ double median(std::vector<double> values) {
 }
 
 void run(benchmark::State& state, const std::string& hand_path, RefinementSolver solver,
-         const std::string& algorithm, int explore_steps) {
+         const std::string& algorithm, int explore_steps, bool link_penetration = false) {
   const Scene& s = scene(hand_path);
   SynthesisOptions options;
   options.num_grasps = 16;
@@ -53,6 +53,7 @@ void run(benchmark::State& state, const std::string& hand_path, RefinementSolver
   options.solver = solver;
   options.nlopt.algorithm = algorithm;
   options.explorer.steps = explore_steps;
+  options.link_penetration = link_penetration;
   std::vector<double> energy, distance, penetration, polish_ms, iterations;
   std::uint64_t seed = 0;
   for (auto _ : state) {
@@ -82,6 +83,9 @@ const char* kAllegro = "allegro_hand/allegro_hand_left.urdf";
 
 BENCHMARK_CAPTURE(run, allegro_slsqp, kAllegro, RefinementSolver::kNlopt, "LD_SLSQP", 200)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, allegro_slsqp_link_penetration, kAllegro, RefinementSolver::kNlopt, "LD_SLSQP", 200,
+                  true)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, allegro_lbfgs, kAllegro, RefinementSolver::kNlopt, "LD_LBFGS", 200)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, allegro_ipopt, kAllegro, RefinementSolver::kIpopt, "", 200)
@@ -94,15 +98,24 @@ BENCHMARK_CAPTURE(run, allegro_explore_only_2000, kAllegro, RefinementSolver::kE
 BENCHMARK_CAPTURE(run, barrett_slsqp, "barrett_hand/bhand_model.urdf", RefinementSolver::kNlopt, "LD_SLSQP",
                   200)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, barrett_slsqp_link_penetration, "barrett_hand/bhand_model.urdf",
+                  RefinementSolver::kNlopt, "LD_SLSQP", 200, true)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, barrett_ipopt, "barrett_hand/bhand_model.urdf", RefinementSolver::kIpopt, "", 200)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, shadow_slsqp, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kNlopt,
                   "LD_SLSQP", 200)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, shadow_slsqp_link_penetration, "shadow_hand/shadow_hand_right.urdf",
+                  RefinementSolver::kNlopt, "LD_SLSQP", 200, true)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, shadow_ipopt, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_slsqp, "leap_hand/leap_hand_right.urdf", RefinementSolver::kNlopt, "LD_SLSQP",
                   200)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, leap_slsqp_link_penetration, "leap_hand/leap_hand_right.urdf",
+                  RefinementSolver::kNlopt, "LD_SLSQP", 200, true)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_ipopt, "leap_hand/leap_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
     ->Unit(benchmark::kMillisecond);
