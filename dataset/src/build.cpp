@@ -85,6 +85,7 @@ BuildReport build_dataset(const BuildOptions& options, const fs::path& directory
   run_folder::prepare(directory);
   const fs::path log_file = directory / "log.txt";
   run_folder::check_or_write_settings(directory / "run.json", settings_json(options), "dataset build");
+  run_folder::remove_stale_temporaries(directory, log_file);
   const HandModel hand = HandModel::from_urdf(options.hand_urdf);
   const int chunks_per_object = num_chunks(options);
   const int num_objects = static_cast<int>(options.objects.size());

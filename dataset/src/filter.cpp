@@ -142,6 +142,9 @@ FilterReport filter_dataset(const fs::path& input, const fs::path& output, const
   const fs::path log_file = folder / "log.txt";
   run_folder::check_or_write_settings(folder / "filter.json", settings_json(input, in, options),
                                       "dataset filter");
+  run_folder::remove_stale_temporaries(folder, log_file);
+  run_folder::remove_stale_temporaries(output.has_parent_path() ? output.parent_path() : fs::path("."),
+                                       log_file, output.filename().string());
   const HandModel hand = HandModel::from_urdf(in.hand_urdf);
   const Eigen::MatrixXd Q = in.table.at("q").matrix();
   require_input(Q.cols() == hand.num_full(), "--in '" + input.string() + "': q has " +

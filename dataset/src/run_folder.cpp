@@ -30,6 +30,30 @@ void prepare(const std::filesystem::path& folder) {
   require_input(writable, "output folder '" + folder.string() + "': not writable (" + reason + ")");
 }
 
+int remove_stale_temporaries(const std::filesystem::path& folder, const std::filesystem::path& log_file,
+                             const std::string& only_of) {
+  std::vector<std::filesystem::path> stale;
+  std::error_code error;
+  if (only_of.empty()) {
+    for (auto it = std::filesystem::recursive_directory_iterator(folder, error);
+         !error && it != std::filesystem::recursive_directory_iterator(); it.increment(error))
+      if (it->is_regular_file(error) && is_stale_temporary(it->path())) stale.push_back(it->path());
+  } else {
+    for (auto it = std::filesystem::directory_iterator(folder, error);
+         !error && it != std::filesystem::directory_iterator(); it.increment(error))
+      if (it->path().filename().string().rfind(only_of + ".tmp-", 0) == 0 && is_stale_temporary(it->path()))
+        stale.push_back(it->path());
+  }
+  int removed = 0;
+  for (const std::filesystem::path& path : stale)
+    if (std::filesystem::remove(path, error)) {
+      ++removed;
+      log(log_file,
+          "removed " + path.lexically_relative(folder).string() + ", left by a process that is gone");
+    }
+  return removed;
+}
+
 namespace {
 // The first path at which two JSON values differ, "" when equal.
 std::string first_difference(const nlohmann::json& a, const nlohmann::json& b, const std::string& path) {

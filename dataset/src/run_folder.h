@@ -12,6 +12,12 @@ namespace dexsynth::run_folder {
 /// Creates `folder` (and parents) and checks that files can be made in it; throws InputError naming it.
 void prepare(const std::filesystem::path& folder);
 
+/// Removes the temporaries a killed process of this host left (is_stale_temporary), logging each: anywhere
+/// below `folder`, or with `only_of` a file name, only that file's temporaries directly in `folder`.
+/// Returns how many.
+int remove_stale_temporaries(const std::filesystem::path& folder, const std::filesystem::path& log_file,
+                             const std::string& only_of = {});
+
 /// Writes `settings` to `file` when absent; else throws InputError unless the stored settings are the
 /// same (the field "version" excepted), naming the first field that differs.
 void check_or_write_settings(const std::filesystem::path& file, const nlohmann::json& settings,

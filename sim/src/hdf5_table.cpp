@@ -1,10 +1,13 @@
 #include "dexsynth/sim/hdf5_table.h"
 
 #include <atomic>
+#include <cctype>
+#include <cerrno>
 #include <cstring>
 #include <system_error>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include "dexsynth/core/error.h"
@@ -291,11 +294,44 @@ Table read_table(const std::filesystem::path& path) {
   return table;
 }
 
+namespace {
+
+constexpr const char* kTemporaryMark = ".tmp-";
+
+/// This host's name with anything but letters, digits, '.' and '_' replaced ('-' separates the fields).
+std::string host_name() {
+  char buffer[256] = {};
+  if (gethostname(buffer, sizeof(buffer) - 1) != 0) return "unknown";
+  std::string name(buffer);
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '_') c = '_';
+  return name.empty() ? "unknown" : name;
+}
+
+}  // namespace
+
+bool is_stale_temporary(const std::filesystem::path& path) {
+  const std::string name = path.filename().string();
+  const size_t mark = name.rfind(kTemporaryMark);
+  if (mark == std::string::npos) return false;
+  // host-pid-counter, the host free of '-'.
+  const std::string fields = name.substr(mark + std::strlen(kTemporaryMark));
+  const size_t first = fields.find('-'),
+               second = fields.find('-', first == std::string::npos ? 0 : first + 1);
+  if (first == std::string::npos || second == std::string::npos) return false;
+  if (fields.substr(0, first) != host_name()) return false;
+  const std::string pid_text = fields.substr(first + 1, second - first - 1);
+  if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) return false;
+  const long pid = std::stol(pid_text);
+  return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+}
+
 void write_atomically(const std::filesystem::path& path,
                       const std::function<void(const std::filesystem::path&)>& write) {
   static std::atomic<int> counter{0};
+  static const std::string host = host_name();
   std::filesystem::path temporary = path;
-  temporary += ".tmp-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+  temporary += kTemporaryMark + host + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
   try {
     write(temporary);
     const int descriptor = ::open(temporary.c_str(), O_RDONLY);

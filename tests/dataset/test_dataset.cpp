@@ -1,7 +1,11 @@
 // The dataset module: tables, object sets, shards, the build (against direct synthesis), the filter
 // (against direct validation) and the object pose (against a closed form).
 
+#include <cctype>
 #include <fstream>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
@@ -206,6 +210,39 @@ TEST(Build, ChunksReproduceOneDirectSynthesisAndResumeWithoutDuplicates) {
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("'seed'"), std::string::npos) << error.what();
   }
+}
+
+// Temporaries a killed process left ("<name>.tmp-<host>-<pid>-<n>") are removed when a run resumes; those of
+// live processes and of other hosts (an MPI run on a shared folder) are kept.
+TEST(Build, ResumeRemovesTheTemporariesOfDeadProcessesOnly) {
+  const fs::path folder = scratch("stale");
+  BuildOptions options;
+  options.hand_urdf = testing::demo_hand_urdf();
+  options.objects = builtin_objects(1);
+  options.grasps_per_object = 2;
+  options.synthesis.explorer.steps = 10;
+  build_dataset(options, folder);
+  char buffer[256] = {};
+  ASSERT_EQ(gethostname(buffer, sizeof(buffer) - 1), 0);
+  std::string host(buffer);
+  for (char& c : host)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '_') c = '_';
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  ASSERT_GT(child, 0);
+  waitpid(child, nullptr, 0);  // a pid whose process is gone
+  const fs::path chunk = chunk_path(folder, 0, options.objects[0].name, 0);
+  const fs::path dead = chunk.string() + ".tmp-" + host + "-" + std::to_string(child) + "-3",
+                 live = chunk.string() + ".tmp-" + host + "-" + std::to_string(getpid()) + "-4",
+                 elsewhere = chunk.string() + ".tmp-another_host-" + std::to_string(child) + "-5";
+  for (const fs::path& path : {dead, live, elsewhere}) std::ofstream(path) << "partial";
+  build_dataset(options, folder);
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_TRUE(fs::exists(live));
+  EXPECT_TRUE(fs::exists(elsewhere));
+  std::ifstream log(folder / "log.txt");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("left by a process that is gone"), std::string::npos);
 }
 
 TEST(Build, AnObjectThatFailsToLoadIsSkippedWithItsReason) {

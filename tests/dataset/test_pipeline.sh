@@ -51,7 +51,7 @@ done
 "$dexsynth" dataset build "${slow[@]}" --out "$work/killed" > /dev/null
 cmp "$work/reference/grasps.h5" "$work/killed/grasps.h5" || fail "killed and resumed run differs"
 leftovers=$(find "$work/killed" -name '*.tmp-*' | wc -l)
-[[ "$leftovers" -le 3 ]] || fail "$leftovers temporary files left"  # at most one per kill
+[[ "$leftovers" -eq 0 ]] || fail "$leftovers temporary files of killed processes left after the resume"
 
 # An unwritable output fails at once, with the reason.
 if "$dexsynth" dataset build "${common[@]}" --out /proc/dexsynth-not-writable 2> "$work/error.txt"; then

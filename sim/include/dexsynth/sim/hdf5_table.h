@@ -79,4 +79,9 @@ void write_table(const std::filesystem::path& path, const Table& table);
 void write_atomically(const std::filesystem::path& path,
                       const std::function<void(const std::filesystem::path&)>& write);
 
+/// A temporary of write_atomically ("<name>.tmp-<host>-<pid>-<n>") that a killed process left behind: one
+/// made on this host by a process that no longer exists. Others (this host's live processes, other hosts
+/// of an MPI run on a shared folder) are not stale.
+bool is_stale_temporary(const std::filesystem::path& path);
+
 }  // namespace dexsynth
