@@ -33,6 +33,8 @@ dexsynth_add_module(sim
   SOURCES ${DEXSYNTH_SIM_SOURCES}
   PUBLIC dexsynth::kinematics dexsynth::geometry Eigen3::Eigen
   PRIVATE mujoco::mujoco ccd ${CMAKE_DL_LIBS} tinyxml2::tinyxml2 nlohmann_json::nlohmann_json TBB::tbb hdf5::hdf5)
+# These reproduce MuJoCo's arithmetic bit for bit: no fused multiply-adds, whatever -march a user sets.
+set_source_files_properties(src/collision.cpp src/blas.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 if(DEXSYNTH_WITH_RENDERING)
   target_include_directories(dexsynth_sim PRIVATE ${DEXSYNTH_OSMESA_INCLUDE_DIR})
   target_link_libraries(dexsynth_sim PRIVATE ${DEXSYNTH_OSMESA_LIBRARY} PNG::PNG)

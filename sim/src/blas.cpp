@@ -53,6 +53,16 @@ const bool g_has_avx = [] {
   return __builtin_cpu_supports("avx") != 0;
 }();
 
+// MuJoCo's own, or a plain loop where it cannot be found: what runs without AVX or with it switched off.
+void add_to_scl_portable(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
+  if (const AddToScl library = library_add_to_scl()) {
+    library(res, vec, scl, n);
+  } else {
+    for (int i = 0; i < n; ++i) res[i] = vec[i] * scl + res[i];
+  }
+}
+mjtNum dot_portable(const mjtNum* vec1, const mjtNum* vec2, int n) { return library_dot()(vec1, vec2, n); }
+
 __attribute__((target("avx"))) void add_to_scl_avx(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
   const __m256d s = _mm256_set1_pd(scl);
   int i = 0;
@@ -61,6 +71,13 @@ __attribute__((target("avx"))) void add_to_scl_avx(mjtNum* res, const mjtNum* ve
     _mm256_storeu_pd(res + i, _mm256_add_pd(product, _mm256_loadu_pd(res + i)));
   }
   for (; i < n; ++i) res[i] = vec[i] * scl + res[i];
+}
+
+__attribute__((target("avx"))) void add_to_scl_checked_avx(mjtNum* res, const mjtNum* vec, mjtNum scl,
+                                                           int n) {
+  // Partly overlapping arrays would see a different order of reads and writes four at a time.
+  if (res != vec && res < vec + n && vec < res + n) return add_to_scl_portable(res, vec, scl, n);
+  add_to_scl_avx(res, vec, scl, n);
 }
 
 // MuJoCo 2.2.2's mju_sqrMatTD (res = mat' diag mat, nc x nc, from nr x nc; diag NULL: identity): zero
@@ -153,13 +170,24 @@ __attribute__((target("avx"))) void solve_m2_avx(const mjModel* m, mjData* d, mj
     library_solve_m2()(m, d, x + static_cast<size_t>(v) * nv, y + static_cast<size_t>(v) * nv, n - v);
 }
 
+// mju_addToScl and mju_dot are called thousands of times a step, mostly on short vectors: they jump
+// straight to the chosen implementation (a test and a register spill per call cost 5 % of a validation).
+std::atomic<AddToScl> g_add_to_scl{add_to_scl_portable};
+std::atomic<Dot> g_dot{dot_portable};
+
+bool choose_implementations(bool on) {
+  const bool simd = on && g_has_avx && library_add_to_scl() != nullptr && library_sqr_mat_td() != nullptr &&
+                    library_dot() != nullptr && library_solve_m2() != nullptr;
+  g_simd = simd;
+  g_add_to_scl = simd ? add_to_scl_checked_avx : add_to_scl_portable;
+  g_dot = simd ? dot_avx : dot_portable;
+  return simd;
+}
+const bool g_chosen = choose_implementations(true);
+
 }  // namespace
 
-bool set_simd_blas(bool on) {
-  g_simd = on && g_has_avx && library_add_to_scl() != nullptr && library_sqr_mat_td() != nullptr &&
-           library_dot() != nullptr && library_solve_m2() != nullptr;
-  return g_simd;
-}
+bool set_simd_blas(bool on) { return choose_implementations(on); }
 
 bool simd_blas() { return g_simd && g_has_avx; }
 
@@ -177,15 +205,7 @@ void library_mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag, in
 }  // namespace dexsynth
 
 extern "C" void mju_addToScl(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
-  // Partly overlapping arrays would see a different order of reads and writes four at a time.
-  const bool overlap = res != vec && res < vec + n && vec < res + n;
-  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx && !overlap) {
-    dexsynth::add_to_scl_avx(res, vec, scl, n);
-  } else if (const dexsynth::AddToScl library = dexsynth::library_add_to_scl()) {
-    library(res, vec, scl, n);
-  } else {
-    for (int i = 0; i < n; ++i) res[i] = vec[i] * scl + res[i];
-  }
+  dexsynth::g_add_to_scl.load(std::memory_order_relaxed)(res, vec, scl, n);
 }
 
 extern "C" void mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag, int nr, int nc) {
@@ -198,9 +218,7 @@ extern "C" void mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag,
 }
 
 extern "C" mjtNum mju_dot(const mjtNum* vec1, const mjtNum* vec2, int n) {
-  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx)
-    return dexsynth::dot_avx(vec1, vec2, n);
-  return dexsynth::library_dot()(vec1, vec2, n);
+  return dexsynth::g_dot.load(std::memory_order_relaxed)(vec1, vec2, n);
 }
 
 extern "C" void mj_solveM2(const mjModel* m, mjData* d, mjtNum* x, const mjtNum* y, int n) {

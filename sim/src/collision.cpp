@@ -56,10 +56,27 @@ struct Object {
   int last = 0;         // the previous query's end, local id
 };
 
+// MuJoCo 2.2.2's mju_rotVecMat, mju_rotVecMatT, mju_dot3 and mju_sign: the same products summed in
+// the same order, so the same bits (the build contracts nothing into fused multiply-adds). Inlined: the
+// library's are a call through its PLT each, several per support query.
+inline void rotate(mjtNum res[3], const mjtNum vec[3], const mjtNum mat[9]) {
+  res[0] = mat[0] * vec[0] + mat[1] * vec[1] + mat[2] * vec[2];
+  res[1] = mat[3] * vec[0] + mat[4] * vec[1] + mat[5] * vec[2];
+  res[2] = mat[6] * vec[0] + mat[7] * vec[1] + mat[8] * vec[2];
+}
+inline void rotate_transposed(mjtNum res[3], const mjtNum vec[3], const mjtNum mat[9]) {
+  res[0] = mat[0] * vec[0] + mat[3] * vec[1] + mat[6] * vec[2];
+  res[1] = mat[1] * vec[0] + mat[4] * vec[1] + mat[7] * vec[2];
+  res[2] = mat[2] * vec[0] + mat[5] * vec[1] + mat[8] * vec[2];
+}
+inline mjtNum dot3(const mjtNum a[3], const mjtNum b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline mjtNum sign_of(mjtNum x) { return x < 0 ? -1.0 : x > 0 ? 1.0 : 0.0; }
+
 // mjccd_center of 2.2.2: the geom's position.
 void center(const void* obj, ccd_vec3_t* c) {
   const Object* o = static_cast<const Object*>(obj);
-  mju_copy3(c->v, o->d->geom_xpos + 3 * o->geom);
+  const mjtNum* p = o->d->geom_xpos + 3 * o->geom;
+  c->v[0] = p[0], c->v[1] = p[1], c->v[2] = p[2];
 }
 
 // mjccd_support of 2.2.2 for boxes and meshes, the same arithmetic in the same order. For a mesh the
@@ -71,9 +88,9 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
   const int g = o->geom;
   const mjtNum* size = m->geom_size + 3 * g;
   mjtNum dir[3], res[3];
-  mju_rotVecMatT(dir, direction->v, d->geom_xmat + 9 * g);
+  rotate_transposed(dir, direction->v, d->geom_xmat + 9 * g);
   if (m->geom_type[g] == mjGEOM_BOX) {
-    for (int i = 0; i < 3; ++i) res[i] = mju_sign(dir[i]) * size[i];
+    for (int i = 0; i < 3; ++i) res[i] = sign_of(dir[i]) * size[i];
   } else {
     const int mesh = m->geom_dataid[g];
     const float* vert = m->mesh_vert + 3 * m->mesh_vertadr[mesh];
@@ -96,14 +113,18 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
         const float* v = vert + 3 * vert_globalid[id];
         return dir[0] * (mjtNum)v[0] + dir[1] * (mjtNum)v[1] + dir[2] * (mjtNum)v[2];
       };
-      // MuJoCo's climb: greedy over each neighbourhood, strict improvement only.
+      // MuJoCo's climb: greedy over each neighbourhood, strict improvement only. `neighbour_top`: the
+      // largest value among the end's neighbours (its last pass changed nothing), for the tie test.
+      mjtNum neighbour_top = -mjMAXVAL;
       auto climb = [&](int local) {
         mjtNum top = dot_of(local);
         bool change = true;
         while (change) {
           change = false;
+          neighbour_top = -mjMAXVAL;
           for (int i = vert_edgeadr[local], id; (id = edge_localid[i]) >= 0; ++i) {
             const mjtNum dot = dot_of(id);
+            neighbour_top = std::max(neighbour_top, dot);
             if (dot > top) top = dot, local = id, change = true;
           }
         }
@@ -121,13 +142,11 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
         // normals of faces it built from earlier support points, so whole faces often tie exactly and
         // the climb's start decides which vertex wins. A neighbour within a tolerance far above rounding
         // of the end means a possible tie: then climb from hull vertex 0 as MuJoCo does.
-        const mjtNum tolerance = 1e-6 * m->geom_rbound[g] * mju_norm3(dir);
-        for (int i = vert_edgeadr[local], id; (id = edge_localid[i]) >= 0; ++i)
-          if (dot_of(id) >= top - tolerance) {
-            std::tie(local, top) = climb(0);
-            if (indexed) o->cold[o->query] = kColdCalls;
-            break;
-          }
+        const mjtNum tolerance = 1e-6 * m->geom_rbound[g] * std::sqrt(dot3(dir, dir));
+        if (neighbour_top >= top - tolerance) {
+          std::tie(local, top) = climb(0);
+          if (indexed) o->cold[o->query] = kColdCalls;
+        }
       }
       if (o->query < kRemembered) o->start[o->query] = local;
       o->last = local;
@@ -141,8 +160,9 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
   }
   ++o->query;
   for (int i = 0; i < 3; ++i) res[i] += dir[i] * o->margin / 2;
-  mju_rotVecMat(out->v, res, d->geom_xmat + 9 * g);
-  mju_addTo3(out->v, d->geom_xpos + 3 * g);
+  rotate(out->v, res, d->geom_xmat + 9 * g);
+  const mjtNum* p = d->geom_xpos + 3 * g;
+  for (int i = 0; i < 3; ++i) out->v[i] += p[i];
 }
 
 // max over geom g of n . x (n in world), for a box or a convex mesh; `start` is where a mesh's climb
@@ -150,7 +170,7 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
 // rounding of its vertices (measured: 1.3e-9 m at a 5 cm hull), far below the test's tolerance.
 mjtNum support_value(const mjModel* m, const mjData* d, int g, const mjtNum n[3], int& start) {
   mjtNum local[3];
-  mju_rotVecMatT(local, n, d->geom_xmat + 9 * g);
+  rotate_transposed(local, n, d->geom_xmat + 9 * g);
   const mjtNum* size = m->geom_size + 3 * g;
   mjtNum top;
   if (m->geom_type[g] == mjGEOM_BOX) {
@@ -180,7 +200,7 @@ mjtNum support_value(const mjModel* m, const mjData* d, int g, const mjtNum n[3]
       }
     }
   }
-  return mju_dot3(n, d->geom_xpos + 3 * g) + top;
+  return dot3(n, d->geom_xpos + 3 * g) + top;
 }
 
 // True when a plane normal to one of a few axes (the pair's last separating axis, the line between the
@@ -212,7 +232,7 @@ bool separated(const mjModel* m, const mjData* d, int g1, int g2, mjtNum margin,
     const mjtNum* R = d->geom_xmat + 9 * g;
     for (int k = 0; k < 3; ++k) {
       const mjtNum axis[3] = {R[k], R[3 + k], R[6 + k]};
-      const mjtNum sign = mju_dot3(axis, centre) >= 0 ? 1.0 : -1.0;
+      const mjtNum sign = dot3(axis, centre) >= 0 ? 1.0 : -1.0;
       const mjtNum a[3] = {sign * axis[0], sign * axis[1], sign * axis[2]};
       if (try_axis(a)) return true;
     }
