@@ -10,6 +10,7 @@
 #include <dlfcn.h>
 #include <immintrin.h>
 
+#include <algorithm>
 #include <atomic>
 #include <mutex>
 #include <vector>
@@ -70,7 +71,12 @@ __attribute__((target("avx"))) void add_to_scl_avx(mjtNum* res, const mjtNum* ve
     const __m256d product = _mm256_mul_pd(_mm256_loadu_pd(vec + i), s);
     _mm256_storeu_pd(res + i, _mm256_add_pd(product, _mm256_loadu_pd(res + i)));
   }
-  for (; i < n; ++i) res[i] = vec[i] * scl + res[i];
+  if (i + 2 <= n) {
+    const __m128d product = _mm_mul_pd(_mm_loadu_pd(vec + i), _mm256_castpd256_pd128(s));
+    _mm_storeu_pd(res + i, _mm_add_pd(product, _mm_loadu_pd(res + i)));
+    i += 2;
+  }
+  if (i < n) res[i] = vec[i] * scl + res[i];
 }
 
 __attribute__((target("avx"))) void add_to_scl_checked_avx(mjtNum* res, const mjtNum* vec, mjtNum scl,
@@ -80,21 +86,94 @@ __attribute__((target("avx"))) void add_to_scl_checked_avx(mjtNum* res, const mj
   add_to_scl_avx(res, vec, scl, n);
 }
 
+// Lanes [0, count) of a block of four, for the ends of rows.
+__attribute__((target("avx"))) inline __m256i first_lanes(int count) {
+  return _mm256_setr_epi64x(count > 0 ? -1 : 0, count > 1 ? -1 : 0, count > 2 ? -1 : 0, count > 3 ? -1 : 0);
+}
+
+// out[0, 4 kBlocks) = sum over e of factor[e] * in[row[e] * nc + (0, 4 kBlocks)], each product added to
+// the running sum in the order of e, from +0. Masked: the last block's lanes past the row's end
+// (`last`) are neither read nor written.
+template <int kBlocks, bool kMasked>
+__attribute__((target("avx"))) inline void sum_rows(const mjtNum* in, int nc, const int* row,
+                                                    const mjtNum* factor, int count, __m256i last,
+                                                    mjtNum* out) {
+  __m256d sum[kBlocks];
+  for (int b = 0; b < kBlocks; ++b) sum[b] = _mm256_setzero_pd();
+  for (int e = 0; e < count; ++e) {
+    const __m256d f = _mm256_set1_pd(factor[e]);
+    const mjtNum* x = in + row[e] * nc;
+    for (int b = 0; b < kBlocks; ++b) {
+      const __m256d v =
+          kMasked && b == kBlocks - 1 ? _mm256_maskload_pd(x + 4 * b, last) : _mm256_loadu_pd(x + 4 * b);
+      sum[b] = _mm256_add_pd(_mm256_mul_pd(v, f), sum[b]);
+    }
+  }
+  for (int b = 0; b < kBlocks; ++b) {
+    if (kMasked && b == kBlocks - 1)
+      _mm256_maskstore_pd(out + 4 * b, last, sum[b]);
+    else
+      _mm256_storeu_pd(out + 4 * b, sum[b]);
+  }
+}
+
 // MuJoCo 2.2.2's mju_sqrMatTD (res = mat' diag mat, nc x nc, from nr x nc; diag NULL: identity): zero
 // res; for each row j with diag[j] != 0 and each i with tmp = mat[j][i] != 0 (times diag[j]), add
-// tmp * mat[j][0..i] to res[i][0..i] (mju_addToScl); then copy the lower triangle up. Every element
-// receives the same products in the same order of j here, without a call per (j, i).
+// tmp * mat[j][0..i] to res[i][0..i] (mju_addToScl: product, then plus res); then copy the lower
+// triangle up. Here each row i of res is summed in registers, up to sixteen elements at a time, over
+// the same rows j, skipped by the same tests and taken in the same order: the same additions, so the
+// same bits. Elements past i are summed too and overwritten by the copy; nothing past a row's end is
+// read or written.
 __attribute__((target("avx"))) void sqr_mat_td_avx(mjtNum* res, const mjtNum* mat, const mjtNum* diag, int nr,
                                                    int nc) {
-  for (int i = 0; i < nc * nc; ++i) res[i] = 0;
-  for (int j = 0; j < nr; ++j) {
-    if (diag && diag[j] == 0) continue;
-    const mjtNum* row = mat + j * nc;
-    for (int i = 0; i < nc; ++i) {
-      mjtNum tmp = row[i];
+  thread_local std::vector<int> rows;
+  thread_local std::vector<mjtNum> factors;
+  if (static_cast<int>(rows.size()) < nr) rows.resize(nr), factors.resize(nr);
+  int* row = rows.data();
+  mjtNum* factor = factors.data();
+  for (int i = 0; i < nc; ++i) {
+    int count = 0;
+    for (int j = 0; j < nr; ++j) {
+      if (diag && diag[j] == 0) continue;
+      mjtNum tmp = mat[j * nc + i];
       if (tmp == 0) continue;
       if (diag) tmp *= diag[j];
-      add_to_scl_avx(res + i * nc, row, tmp, i + 1);
+      row[count] = j;
+      factor[count] = tmp;
+      ++count;
+    }
+    for (int k = 0; k <= i; k += 16) {
+      const int blocks = std::min(4, (i - k) / 4 + 1);
+      const bool masked = nc - k < 4 * blocks;
+      const __m256i last = first_lanes(nc - k - 4 * (blocks - 1));
+      const mjtNum* in = mat + k;
+      mjtNum* out = res + i * nc + k;
+      switch (blocks * 2 + masked) {
+        case 2:
+          sum_rows<1, false>(in, nc, row, factor, count, last, out);
+          break;
+        case 3:
+          sum_rows<1, true>(in, nc, row, factor, count, last, out);
+          break;
+        case 4:
+          sum_rows<2, false>(in, nc, row, factor, count, last, out);
+          break;
+        case 5:
+          sum_rows<2, true>(in, nc, row, factor, count, last, out);
+          break;
+        case 6:
+          sum_rows<3, false>(in, nc, row, factor, count, last, out);
+          break;
+        case 7:
+          sum_rows<3, true>(in, nc, row, factor, count, last, out);
+          break;
+        case 8:
+          sum_rows<4, false>(in, nc, row, factor, count, last, out);
+          break;
+        default:
+          sum_rows<4, true>(in, nc, row, factor, count, last, out);
+          break;
+      }
     }
   }
   for (int i = 0; i < nc; ++i)

@@ -1,6 +1,9 @@
 #include "dexsynth/sim/collision.h"
 
+#include <dlfcn.h>
+
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <mutex>
@@ -27,6 +30,9 @@ constexpr std::uint8_t kColdCalls = 8;
 struct PairMemory {
   std::array<std::array<std::int32_t, kRemembered>, 2> start{};
   std::array<std::array<std::uint8_t, kRemembered>, 2> cold{};  // calls left to climb from 0 directly
+  // Per query, the proof that its end is the maximum: the local direction it was climbed for and by how
+  // much that vertex beat each of its neighbours there (0: no proof).
+  std::array<std::array<std::array<mjtNum, 4>, kRemembered>, 2> proof{};
   std::array<int, 2> count{0, 0};
   // The separating axis found at the last call (world frame), and where its support climbs ended.
   std::array<mjtNum, 3> axis{0, 0, 0};
@@ -34,11 +40,16 @@ struct PairMemory {
   std::array<int, 2> axis_start{0, 0};
 };
 
-// Per thread: one scene's mjData at a time (validate_batch keeps one per thread). A stale entry (another
-// model at a reused address) only changes where a climb starts, never its result: starts are clamped.
+// Models deleted so far (mj_deleteModel below counts them): a proof is about a model's meshes, and a new
+// model can be allocated where a deleted one was.
+std::atomic<std::uint64_t> g_deleted_models{0};
+
+// Per thread: one scene's mjData at a time (validate_batch keeps one per thread), forgotten when any
+// model is deleted.
 struct Memory {
   const mjModel* model = nullptr;
   const mjData* data = nullptr;
+  std::uint64_t deleted_models = 0;
   std::unordered_map<std::uint64_t, PairMemory> pairs;
 };
 thread_local Memory t_memory;
@@ -51,6 +62,7 @@ struct Object {
   mjtNum margin;
   std::int32_t* start;  // kRemembered entries: the end of each query at the previous call
   std::uint8_t* cold;   // kRemembered entries: calls left for which that query climbs from 0 directly
+  std::array<mjtNum, 4>* proof;  // kRemembered entries: see PairMemory::proof
   int remembered;       // how many of them are valid
   int query = 0;        // queries answered in this call
   int last = 0;         // the previous query's end, local id
@@ -136,19 +148,43 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
       // A query that tied recently climbs from 0 directly for a few calls (ties recur where a face
       // touches), so that ties cost MuJoCo's one climb, not two.
       if (indexed && o->cold[o->query] > 0) --o->cold[o->query], start = 0;
+      // The remembered end beat each neighbour by `gap` along the direction d0 it was climbed for; along
+      // dir, a neighbour w gains at most |dir - d0| |w - end| <= |dir - d0| 2 rbound on it. Still ahead
+      // by more than the tie tolerance and rounding, the climb from it would stop there at once: skip it.
+      // (1-norms bound the 2-norms from above, without square roots.)
+      const mjtNum rbound = m->geom_rbound[g];
+      if (start != 0 && o->query < o->remembered) {
+        const std::array<mjtNum, 4>& proof = o->proof[o->query];
+        const mjtNum drift =
+            std::abs(dir[0] - proof[0]) + std::abs(dir[1] - proof[1]) + std::abs(dir[2] - proof[2]);
+        const mjtNum norm = std::abs(dir[0]) + std::abs(dir[1]) + std::abs(dir[2]);
+        if (proof[3] > rbound * (2 * drift + 1.01e-6 * norm + 1e-12 * (2 * norm + drift))) {
+          ++o->query;
+          o->last = start;
+          best = vert_globalid[start];
+          for (int i = 0; i < 3; ++i) res[i] = (mjtNum)vert[3 * best + i] + dir[i] * o->margin / 2;
+          rotate(out->v, res, d->geom_xmat + 9 * g);
+          const mjtNum* p = d->geom_xpos + 3 * g;
+          for (int i = 0; i < 3; ++i) out->v[i] += p[i];
+          return;
+        }
+      }
       auto [local, top] = climb(start);
       if (start != 0) {
+        const mjtNum tolerance = 1e-6 * rbound * std::sqrt(dot3(dir, dir));
         // The maximum is the same from any start unless vertices tie: MPR asks for the support along
         // normals of faces it built from earlier support points, so whole faces often tie exactly and
         // the climb's start decides which vertex wins. A neighbour within a tolerance far above rounding
         // of the end means a possible tie: then climb from hull vertex 0 as MuJoCo does.
-        const mjtNum tolerance = 1e-6 * m->geom_rbound[g] * std::sqrt(dot3(dir, dir));
         if (neighbour_top >= top - tolerance) {
           std::tie(local, top) = climb(0);
           if (indexed) o->cold[o->query] = kColdCalls;
         }
       }
-      if (o->query < kRemembered) o->start[o->query] = local;
+      if (indexed) {
+        o->start[o->query] = local;
+        o->proof[o->query] = {dir[0], dir[1], dir[2], top - neighbour_top};
+      }
       o->last = local;
       best = vert_globalid[local];
     }
@@ -249,15 +285,17 @@ std::mutex g_mutex;
 int convex(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2, mjtNum margin) {
   if (m->opt.enableflags & mjENBL_MULTICCD) return g_mujoco_convex(m, d, con, g1, g2, margin);
   Memory& memory = t_memory;
-  if (memory.model != m || memory.data != d) {
+  const std::uint64_t deleted_models = g_deleted_models.load(std::memory_order_acquire);
+  if (memory.model != m || memory.data != d || memory.deleted_models != deleted_models) {
     memory.model = m;
     memory.data = d;
+    memory.deleted_models = deleted_models;
     memory.pairs.clear();
   }
   PairMemory& pair = memory.pairs[(static_cast<std::uint64_t>(g1) << 32) | static_cast<std::uint32_t>(g2)];
   if (separated(m, d, g1, g2, margin, pair)) return 0;
-  Object obj1{m, d, g1, margin, pair.start[0].data(), pair.cold[0].data(), pair.count[0]};
-  Object obj2{m, d, g2, margin, pair.start[1].data(), pair.cold[1].data(), pair.count[1]};
+  Object obj1{m, d, g1, margin, pair.start[0].data(), pair.cold[0].data(), pair.proof[0].data(), pair.count[0]};
+  Object obj2{m, d, g2, margin, pair.start[1].data(), pair.cold[1].data(), pair.proof[1].data(), pair.count[1]};
 
   ccd_t ccd;
   CCD_INIT(&ccd);
@@ -310,3 +348,11 @@ bool warm_started_convex_collision() {
 }
 
 }  // namespace dexsynth
+
+// Takes the place of MuJoCo's (as blas.cpp's functions do) to count deletions, then calls it.
+extern "C" void mj_deleteModel(mjModel* m) {
+  using DeleteModel = void (*)(mjModel*);
+  static const DeleteModel library = reinterpret_cast<DeleteModel>(dlsym(RTLD_NEXT, "mj_deleteModel"));
+  dexsynth::g_deleted_models.fetch_add(1, std::memory_order_release);
+  library(m);
+}

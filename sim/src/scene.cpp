@@ -1,14 +1,18 @@
 #include "dexsynth/sim/scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <functional>
 #include <map>
 #include <mutex>
+#include <numeric>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
+#include <vector>
 
 #include <mujoco/mujoco.h>
 #include <tinyxml2.h>
@@ -220,6 +224,10 @@ std::string generate_mjcf(const XmlInput& in) {
   const HandModel& hand = *in.hand;
   const Protocol& p = *in.protocol;
   const bool weld = p.base_hold == BaseHold::kWeld;
+  // Predefined pairs carry their own contact parameters (MuJoCo 2.2.2's compiler gives unset ones its
+  // defaults, not the geoms' mix): equal for hand and object, they are what mixing the geoms' gives.
+  const bool predefined_pairs = in.options->predefined_contact_pairs && !p.hand_self_collision &&
+                                p.hand_solref == p.object_solref && p.hand_solimp == p.object_solimp;
   std::ostringstream xml;
   xml << "<mujoco model=\"dexsynth_" << xml_escape(hand.name()) << "\">\n";
   // Radians (MJCF defaults to degrees); inertia from geometry only for links the URDF gives none;
@@ -229,7 +237,8 @@ std::string generate_mjcf(const XmlInput& in) {
   xml << "<option timestep=\"" << num(p.timestep) << "\" gravity=\"" << list(p.gravity) << "\" integrator=\""
       << p.integrator << "\" cone=\"" << p.cone << "\" impratio=\"" << num(p.impratio)
       << "\" noslip_iterations=\"" << p.noslip_iterations << "\" iterations=\"" << p.solver_iterations
-      << "\" tolerance=\"" << num(p.tolerance) << "\"/>\n";
+      << "\" tolerance=\"" << num(p.tolerance) << "\""
+      << (predefined_pairs ? " collision=\"predefined\"" : "") << "/>\n";
   // Buffers: njmax sets the (dense) solver stack; overflowing either is recorded as a failed grasp.
   xml << "<size nconmax=\"200\" njmax=\"600\"/>\n";
   const std::string friction =
@@ -285,7 +294,8 @@ std::string generate_mjcf(const XmlInput& in) {
   const bool weld_palm = weld && in.palm_link >= 0;
   if (weld_palm) xml << "<body name=\"" << kPalmTarget << "\" mocap=\"true\"/>\n";
 
-  // Hand bodies, depth first from the URDF root.
+  // Hand bodies, depth first from the URDF root; geoms named in that order (MuJoCo's geom order).
+  int hand_geoms = 0;
   std::function<void(int)> write_body = [&](int l) {
     const Link& link = hand.link(l);
     if (link.is_virtual && l != hand.base_link()) return;  // virtual tips: no geometry, nothing to simulate
@@ -327,7 +337,8 @@ std::string generate_mjcf(const XmlInput& in) {
     }
     for (size_t g = 0; g < link.collisions.size(); ++g) {
       const auto it = mesh_names.find({l, static_cast<int>(g)});
-      write_geom(xml, link.collisions[g], it == mesh_names.end() ? "" : it->second, hand_geom);
+      write_geom(xml, link.collisions[g], it == mesh_names.end() ? "" : it->second,
+                 " name=\"hand_geom_" + std::to_string(hand_geoms++) + "\"" + hand_geom);
     }
     for (int child : link.children) write_body(child);
     xml << "</body>\n";
@@ -343,15 +354,30 @@ std::string generate_mjcf(const XmlInput& in) {
         << num(I(0, 0)) << " " << num(I(1, 1)) << " " << num(I(2, 2)) << " " << num(I(0, 1)) << " "
         << num(I(0, 2)) << " " << num(I(1, 2)) << "\"/>\n";
     for (size_t i = 0; i < in.object->convex_pieces.size(); ++i)
-      xml << "<geom type=\"mesh\" mesh=\"object_piece_" << i << "\"" << object_geom << "/>\n";
+      xml << "<geom name=\"object_geom_" << i << "\" type=\"mesh\" mesh=\"object_piece_" << i << "\""
+          << object_geom << "/>\n";
     xml << "</body>\n";
   }
   xml << "</worldbody>\n";
 
-  if (!in.excluded.empty()) {
+  if (!in.excluded.empty() || predefined_pairs) {
     xml << "<contact>\n";
     for (const auto& [a, b] : in.excluded)
       xml << "<exclude body1=\"" << xml_escape(a) << "\" body2=\"" << xml_escape(b) << "\"/>\n";
+    // In the order MuJoCo's broadphase would test them: body pairs by id (hand bodies come first), then
+    // geoms by id; the parameters as MuJoCo mixes the geoms' (friction: sliding twice, torsional,
+    // rolling twice).
+    if (predefined_pairs) {
+      const std::string parameters = " condim=\"" + std::to_string(p.condim) + "\" friction=\"" +
+                                     num(p.friction) + " " + num(p.friction) + " " +
+                                     num(p.torsional_friction) + " " + num(p.rolling_friction) + " " +
+                                     num(p.rolling_friction) + "\" solref=\"" + list(p.hand_solref) +
+                                     "\" solimp=\"" + list(p.hand_solimp) + "\" margin=\"0\" gap=\"0\"";
+      for (int g = 0; g < hand_geoms; ++g)
+        for (size_t i = 0; i < in.object->convex_pieces.size(); ++i)
+          xml << "<pair geom1=\"hand_geom_" << g << "\" geom2=\"object_geom_" << i << "\"" << parameters
+              << "/>\n";
+    }
     xml << "</contact>\n";
   }
   // The weld's body2 is the root's MuJoCo body name (ShadowHand's root link is called "world", which
@@ -402,6 +428,32 @@ mjModel* compile(const std::string& text) {
   mj_deleteVFS(vfs.get());
   require_input(model != nullptr, std::string("MuJoCo refused the generated scene: ") + error);
   return model;
+}
+
+// MuJoCo 2.2.2's compiler sorts predefined pairs by body pair with an unstable sort, which scrambles the
+// geoms within a body pair; its broadphase path takes them in geom order. Puts them back in that order.
+void sort_pairs_by_geom(mjModel* m) {
+  std::vector<int> order(m->npair);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return std::pair(m->pair_geom1[a], m->pair_geom2[a]) < std::pair(m->pair_geom1[b], m->pair_geom2[b]);
+  });
+  auto permute = [&](auto* values, int width) {
+    using Value = std::remove_reference_t<decltype(*values)>;
+    const std::vector<Value> copy(values, values + static_cast<size_t>(width) * m->npair);
+    for (int i = 0; i < m->npair; ++i)
+      std::copy_n(copy.data() + static_cast<size_t>(width) * order[i], width,
+                  values + static_cast<size_t>(width) * i);
+  };
+  permute(m->pair_dim, 1);
+  permute(m->pair_geom1, 1);
+  permute(m->pair_geom2, 1);
+  permute(m->pair_signature, 1);
+  permute(m->pair_solref, mjNREF);
+  permute(m->pair_solimp, mjNIMP);
+  permute(m->pair_margin, 1);
+  permute(m->pair_gap, 1);
+  permute(m->pair_friction, 5);
 }
 
 }  // namespace
@@ -463,6 +515,7 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
   scene.object_name_ = object.name;
   scene.mjcf_ = generate_mjcf(in);
   scene.model_ = compile(scene.mjcf_);
+  sort_pairs_by_geom(scene.model_);
 
   auto body_role = [&](const mjModel* m) {
     const int object_body = mj_name2id(m, mjOBJ_BODY, kObjectBody);

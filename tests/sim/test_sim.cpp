@@ -4,6 +4,7 @@
 // the deep-penetration flag.
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <iostream>
 #include <numbers>
@@ -333,6 +334,37 @@ TEST(StrictHold, EveryHandsRootAndPalmStayAtTheirTargetsUnderLoad) {
   }
 }
 
+// Every result of two validations of the same grasp, bit for bit (NaN where a direction did not run).
+void expect_same_bits(const GraspResult& a, const GraspResult& b) {
+  auto same_bits = [](const std::vector<double>& x, const std::vector<double>& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0;
+  };
+  EXPECT_EQ(a.success, b.success);
+  EXPECT_EQ(a.failure, b.failure);
+  EXPECT_TRUE(same_bits(a.displacement, b.displacement));
+  EXPECT_TRUE(same_bits(a.rotation, b.rotation));
+  EXPECT_EQ(a.final_distance, b.final_distance);
+  EXPECT_EQ(a.grasp_penetration, b.grasp_penetration);
+  EXPECT_EQ(a.initial_penetration, b.initial_penetration);
+  EXPECT_TRUE((a.q_final.array() == b.q_final.array()).all());
+  EXPECT_EQ(a.contacts_after_closing, b.contacts_after_closing);
+  EXPECT_EQ(a.links_in_contact, b.links_in_contact);
+  EXPECT_EQ(a.warnings, b.warnings);
+}
+
+// Grasps of `hand` around `object` from place_and_close at seeded orientations.
+Eigen::MatrixXd placed_grasps(const SimScene& scene, int count, std::uint64_t seed) {
+  const HandModel& hand = scene.hand();
+  Random random(seed);
+  Eigen::MatrixXd Q(count, hand.num_full());
+  for (int g = 0; g < Q.rows(); ++g) {
+    const Eigen::Vector3d angles(random.uniform(-3.1, 3.1), random.uniform(-1.5, 1.5),
+                                 random.uniform(-3.1, 3.1));
+    Q.row(g) = place_and_close(scene, hand.canonical_full_configuration(), angles).transpose();
+  }
+  return Q;
+}
+
 // The strict protocol closes once and restores that state for each direction: the same bits as closing
 // again from a fresh reset per direction, on held and dropped grasps of a real hand.
 TEST(StrictClosingReuse, GivesTheSameBitsAsClosingAgainPerDirection) {
@@ -341,13 +373,7 @@ TEST(StrictClosingReuse, GivesTheSameBitsAsClosingAgainPerDirection) {
   const SimObject object =
       load_sim_object((testing::shared_assets() / "objects/contactdb/spheremedium").string());
   const SimScene scene = SimScene::build(hand, object, Protocol::strict());
-  Random random(2024);
-  Eigen::MatrixXd Q(4, hand.num_full());
-  for (int g = 0; g < Q.rows(); ++g) {
-    const Eigen::Vector3d angles(random.uniform(-3.1, 3.1), random.uniform(-1.5, 1.5),
-                                 random.uniform(-3.1, 3.1));
-    Q.row(g) = place_and_close(scene, hand.canonical_full_configuration(), angles).transpose();
-  }
+  const Eigen::MatrixXd Q = placed_grasps(scene, 4, 2024);
   ValidateOptions again, reuse;
   again.reuse_closing = false;
   again.run_all_directions = reuse.run_all_directions = true;
@@ -356,13 +382,7 @@ TEST(StrictClosingReuse, GivesTheSameBitsAsClosingAgainPerDirection) {
   int held = 0;
   for (int g = 0; g < Q.rows(); ++g) {
     held += a[g].success;
-    EXPECT_EQ(a[g].success, b[g].success);
-    EXPECT_EQ(a[g].failure, b[g].failure);
-    EXPECT_EQ(a[g].displacement, b[g].displacement);  // bitwise
-    EXPECT_EQ(a[g].rotation, b[g].rotation);
-    EXPECT_TRUE((a[g].q_final.array() == b[g].q_final.array()).all());
-    EXPECT_EQ(a[g].contacts_after_closing, b[g].contacts_after_closing);
-    EXPECT_EQ(a[g].warnings, b[g].warnings);
+    expect_same_bits(a[g], b[g]);
     for (double d : a[g].displacement) EXPECT_FALSE(std::isnan(d));  // all six directions ran
   }
   std::cout << held << " of " << Q.rows() << " held\n";
@@ -374,9 +394,6 @@ TEST(StrictClosingReuse, GivesTheSameBitsAsClosingAgainPerDirection) {
 // 16 convex pieces (whose flat faces make MPR's support queries tie) and the apple. Without the
 // fallback to MuJoCo's climb on ties this differs on most grasps.
 TEST(WarmStartedConvexCollision, GivesMuJoCosResultsBitForBit) {
-  auto same_bits = [](const std::vector<double>& x, const std::vector<double>& y) {
-    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0;
-  };
   ASSERT_TRUE(set_warm_started_convex_collision(true));
   const std::pair<const char*, const char*> cases[] = {
       {"hands/allegro_hand/allegro_hand_left.urdf", "mug/mug.stl"},
@@ -390,13 +407,7 @@ TEST(WarmStartedConvexCollision, GivesMuJoCosResultsBitForBit) {
     int contacts = 0;
     for (const Protocol& protocol : {Protocol::paper(), Protocol::strict()}) {
       const SimScene scene = SimScene::build(hand, object, protocol);
-      Random random(7);
-      Eigen::MatrixXd Q(3, hand.num_full());
-      for (int g = 0; g < Q.rows(); ++g) {
-        const Eigen::Vector3d angles(random.uniform(-3.1, 3.1), random.uniform(-1.5, 1.5),
-                                     random.uniform(-3.1, 3.1));
-        Q.row(g) = place_and_close(scene, hand.canonical_full_configuration(), angles).transpose();
-      }
+      const Eigen::MatrixXd Q = placed_grasps(scene, 3, 7);
       ASSERT_FALSE(set_warm_started_convex_collision(false));  // MuJoCo's own
       const std::vector<GraspResult> a = validate_batch(scene, Q, {}, 1);
       ASSERT_TRUE(set_warm_started_convex_collision(true));
@@ -404,19 +415,47 @@ TEST(WarmStartedConvexCollision, GivesMuJoCosResultsBitForBit) {
       for (int g = 0; g < Q.rows(); ++g) {
         SCOPED_TRACE(std::string(urdf) + " " + name + " " + protocol.name + " grasp " + std::to_string(g));
         contacts += a[g].contacts_after_closing;
-        EXPECT_EQ(a[g].success, b[g].success);
-        EXPECT_EQ(a[g].failure, b[g].failure);
-        EXPECT_TRUE(same_bits(a[g].displacement, b[g].displacement));  // NaN where strict stopped
-        EXPECT_TRUE(same_bits(a[g].rotation, b[g].rotation));
-        EXPECT_EQ(a[g].final_distance, b[g].final_distance);
-        EXPECT_EQ(a[g].grasp_penetration, b[g].grasp_penetration);
-        EXPECT_TRUE((a[g].q_final.array() == b[g].q_final.array()).all());
-        EXPECT_EQ(a[g].contacts_after_closing, b[g].contacts_after_closing);
-        EXPECT_EQ(a[g].warnings, b[g].warnings);
+        expect_same_bits(a[g], b[g]);
       }
     }
     EXPECT_GT(contacts, 0) << urdf << " " << name;  // the grasps touch the object: collisions ran
   }
+}
+
+// Hand-object pairs listed for MuJoCo (SceneOptions::predefined_contact_pairs) against its broadphase:
+// every result bit for bit, on every shared hand, around one convex piece and the mug's sixteen.
+TEST(PredefinedContactPairs, GiveTheBroadphasesResultsBitForBit) {
+  for (const char* urdf :
+       {"hands/allegro_hand/allegro_hand_left.urdf", "hands/inspire_hand/inspire_hand_right.urdf",
+        "hands/shadow_hand/shadow_hand_right.urdf", "hands/leap_hand/leap_hand_right.urdf",
+        "hands/barrett_hand/bhand_model.urdf"}) {
+    const HandModel hand = HandModel::from_urdf(testing::shared_assets() / urdf);
+    int contacts = 0;
+    for (const char* name : {"spheremedium", "mug/mug.stl"}) {
+      const SimObject object =
+          load_sim_object((testing::shared_assets() / "objects/contactdb" / name).string());
+      SceneOptions broadphase;
+      broadphase.predefined_contact_pairs = false;
+      const SimScene listed = SimScene::build(hand, object, Protocol::paper());
+      const SimScene found = SimScene::build(hand, object, Protocol::paper(), broadphase);
+      ASSERT_GT(listed.model()->npair, 0);
+      ASSERT_EQ(found.model()->npair, 0);
+      const Eigen::MatrixXd Q = placed_grasps(found, 2, 11);
+      const std::vector<GraspResult> a = validate_batch(found, Q, {}, 1),
+                                     b = validate_batch(listed, Q, {}, 1);
+      for (int g = 0; g < Q.rows(); ++g) {
+        SCOPED_TRACE(std::string(urdf) + " " + name + " grasp " + std::to_string(g));
+        contacts += a[g].contacts_after_closing + (a[g].grasp_penetration > 0.0);
+        expect_same_bits(a[g], b[g]);
+      }
+    }
+    EXPECT_GT(contacts, 0) << urdf;  // the grasps touch the object: contacts were made
+  }
+  // Where the hand collides with itself (strict), MuJoCo's broadphase stays.
+  const HandModel hand =
+      HandModel::from_urdf(testing::shared_assets() / "hands/allegro_hand/allegro_hand_left.urdf");
+  EXPECT_EQ(SimScene::build(hand, testing::box_object({0.04, 0.04, 0.04}), Protocol::strict()).model()->npair,
+            0);
 }
 
 // The AVX mju_addToScl and mju_sqrMatTD against the library's own functions, bit for bit, on random

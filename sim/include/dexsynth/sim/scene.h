@@ -30,6 +30,11 @@ struct SceneOptions {
   /// Adds lights, colours and an offscreen buffer of this size (pixels) for rendering.
   bool for_rendering = false;
   int offscreen_width = 640, offscreen_height = 480;
+  /// Lists every hand-object geom pair for MuJoCo (collision="predefined") instead of leaving them to its
+  /// broadphase, where the hand does not collide with itself and hand and object geoms share their
+  /// contact parameters: the same contacts in the same order, so the same simulation to the bit, without
+  /// the broadphase's cost. Ignored otherwise.
+  bool predefined_contact_pairs = true;
 };
 
 class SimScene {
