@@ -41,15 +41,18 @@ std::filesystem::path hand_urdf(const std::string& label) {
   return hands / "inspire_hand/inspire_hand_right.urdf";
 }
 
-Fixture& fixture(const std::string& label, const std::string& protocol) {
+Fixture& fixture(const std::string& label, const std::string& protocol, bool predefined_pairs) {
   static std::map<std::string, std::unique_ptr<Fixture>> cache;
-  std::unique_ptr<Fixture>& f = cache[label + "/" + protocol];
+  std::unique_ptr<Fixture>& f = cache[label + "/" + protocol + (predefined_pairs ? "" : "/broadphase")];
   if (f) return *f;
   f = std::make_unique<Fixture>();
   f->hand = std::make_unique<HandModel>(HandModel::from_urdf(hand_urdf(label)));
   f->object = label == "demo" ? testing::cylinder_object_along_y(0.022, 0.07)
                               : load_sim_object(bench::shared_assets() / "objects/contactdb/spheremedium");
-  f->scene = std::make_unique<SimScene>(SimScene::build(*f->hand, f->object, Protocol::preset(protocol)));
+  SceneOptions options;
+  options.predefined_contact_pairs = predefined_pairs;
+  f->scene =
+      std::make_unique<SimScene>(SimScene::build(*f->hand, f->object, Protocol::preset(protocol), options));
   f->data = std::make_unique<SimData>(*f->scene);
   if (label == "demo") {
     f->grasps.push_back(testing::demo_enclosing_grasp(*f->scene, testing::demo_object_centre(0.022, 0.022)));
@@ -68,8 +71,8 @@ Fixture& fixture(const std::string& label, const std::string& protocol) {
 }
 
 void BM_Validate(benchmark::State& state, const std::string& hand, const std::string& protocol,
-                 bool reuse_closing, bool faster_mujoco) {
-  Fixture& f = fixture(hand, protocol);
+                 bool reuse_closing, bool faster_mujoco, bool predefined_pairs) {
+  Fixture& f = fixture(hand, protocol, predefined_pairs);
   set_warm_started_convex_collision(faster_mujoco);
   set_simd_blas(faster_mujoco);
   ValidateOptions options;
@@ -88,18 +91,20 @@ void BM_Validate(benchmark::State& state, const std::string& hand, const std::st
 
 void register_all() {
   for (const char* hand : {"demo", "allegro", "shadow", "leap", "barrett", "inspire"})
-    for (const char* protocol :
-         {"paper", "paper_mujoco_own", "strict", "strict_mujoco_own", "strict_close_per_direction"}) {
-      // strict_close_per_direction: strict with ValidateOptions::reuse_closing off; *_mujoco_own:
-      // MuJoCo's own convex collision and mju_addToScl / mju_sqrMatTD / mju_dot instead of the warm-started
-      // collision and the AVX ones (dexsynth/sim/collision.h). Both give the same results (tested): they
-      // are the befores of those changes.
+    for (const char* protocol : {"paper", "paper_broadphase", "paper_mujoco_own", "strict",
+                                 "strict_mujoco_own", "strict_close_per_direction"}) {
+      // strict_close_per_direction: strict with ValidateOptions::reuse_closing off; *_broadphase: the
+      // scene without predefined contact pairs (SceneOptions::predefined_contact_pairs), so MuJoCo's
+      // broadphase finds them; *_mujoco_own: that, and MuJoCo's own convex collision and BLAS instead of
+      // the warm-started collision and the AVX ones (dexsynth/sim/collision.h). All give the same results
+      // (tested): they are the befores of those changes.
       const std::string name(protocol);
       const std::string preset = name.substr(0, name.find('_'));
       const bool reuse = name.find("close_per_direction") == std::string::npos;
       const bool warm = name.find("mujoco_own") == std::string::npos;
+      const bool pairs = name.find("broadphase") == std::string::npos && warm;
       benchmark::RegisterBenchmark((std::string("Validate/") + hand + "/" + protocol).c_str(), BM_Validate,
-                                   std::string(hand), preset, reuse, warm)
+                                   std::string(hand), preset, reuse, warm, pairs)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(8)
           ->MeasureProcessCPUTime();

@@ -6,10 +6,12 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <tuple>
 #include <unordered_map>
 #include <utility>
+#include <vector>
 
 #include <ccd/ccd.h>
 #include <ccd/vec3.h>
@@ -54,6 +56,63 @@ struct Memory {
 };
 thread_local Memory t_memory;
 
+// One mesh's hull graph (mesh_graph) laid out for the climb: each vertex's neighbours with their
+// coordinates inline, in the graph's order, so that a climb reads them in sequence.
+struct HullGraph {
+  struct Neighbour {
+    float x, y, z;
+    std::int32_t id;  // local id
+  };
+  std::vector<std::int32_t> first;  // numvert + 1: where each vertex's neighbours begin in `next`
+  std::vector<Neighbour> next;
+  std::vector<Neighbour> vertex;  // per local id: its coordinates (and its own id)
+  const int* global = nullptr;    // mesh_graph's local -> global vertex ids
+};
+
+// Per thread, per model: forgotten when another model is used or any model is deleted.
+struct HullMemory {
+  const mjModel* model = nullptr;
+  std::uint64_t deleted_models = 0;
+  std::vector<std::unique_ptr<HullGraph>> meshes;
+};
+thread_local HullMemory t_hulls;
+
+// The climb layout of mesh `mesh` (which has a hull graph).
+const HullGraph& hull_graph(const mjModel* m, int mesh) {
+  HullMemory& memory = t_hulls;
+  const std::uint64_t deleted_models = g_deleted_models.load(std::memory_order_acquire);
+  if (memory.model != m || memory.deleted_models != deleted_models) {
+    memory.model = m;
+    memory.deleted_models = deleted_models;
+    memory.meshes.clear();
+    memory.meshes.resize(m->nmesh);
+  }
+  std::unique_ptr<HullGraph>& hull = memory.meshes[mesh];
+  if (hull) return *hull;
+  hull = std::make_unique<HullGraph>();
+  const float* vert = m->mesh_vert + 3 * m->mesh_vertadr[mesh];
+  const int graph = m->mesh_graphadr[mesh];
+  const int numvert = m->mesh_graph[graph];
+  const int* vert_edgeadr = m->mesh_graph + graph + 2;
+  const int* vert_globalid = m->mesh_graph + graph + 2 + numvert;
+  const int* edge_localid = m->mesh_graph + graph + 2 + 2 * numvert;
+  auto entry = [&](int local) {
+    const float* v = vert + 3 * vert_globalid[local];
+    return HullGraph::Neighbour{v[0], v[1], v[2], local};
+  };
+  hull->global = vert_globalid;
+  hull->first.reserve(numvert + 1);
+  for (int local = 0; local < numvert; ++local) {
+    hull->first.push_back(static_cast<std::int32_t>(hull->next.size()));
+    hull->vertex.push_back(entry(local));
+    for (int i = vert_edgeadr[local], id; (id = edge_localid[i]) >= 0; ++i) hull->next.push_back(entry(id));
+  }
+  hull->first.push_back(static_cast<std::int32_t>(hull->next.size()));
+  return *hull;
+}
+
+struct HullGraph;
+
 // One side of a query: what MuJoCo's mjtCCD holds, plus where its climbs start and end.
 struct Object {
   const mjModel* m;
@@ -63,9 +122,10 @@ struct Object {
   std::int32_t* start;  // kRemembered entries: the end of each query at the previous call
   std::uint8_t* cold;   // kRemembered entries: calls left for which that query climbs from 0 directly
   std::array<mjtNum, 4>* proof;  // kRemembered entries: see PairMemory::proof
-  int remembered;       // how many of them are valid
-  int query = 0;        // queries answered in this call
-  int last = 0;         // the previous query's end, local id
+  int remembered;                // how many of them are valid
+  const HullGraph* hull;         // the geom's mesh's hull graph, for the climb; null if none
+  int query = 0;                 // queries answered in this call
+  int last = 0;                  // the previous query's end, local id
 };
 
 // MuJoCo 2.2.2's mju_rotVecMat, mju_rotVecMatT, mju_dot3 and mju_sign: the same products summed in
@@ -117,27 +177,27 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
         if (dot > top) top = dot, best = i;
       }
     } else {
-      const int numvert = m->mesh_graph[graph];
-      const int* vert_edgeadr = m->mesh_graph + graph + 2;
-      const int* vert_globalid = m->mesh_graph + graph + 2 + numvert;
-      const int* edge_localid = m->mesh_graph + graph + 2 + 2 * numvert;
-      auto dot_of = [&](int id) {
-        const float* v = vert + 3 * vert_globalid[id];
-        return dir[0] * (mjtNum)v[0] + dir[1] * (mjtNum)v[1] + dir[2] * (mjtNum)v[2];
+      const HullGraph& hull = *o->hull;
+      const int numvert = static_cast<int>(hull.vertex.size());
+      const int* vert_globalid = hull.global;
+      auto dot_of = [&](const HullGraph::Neighbour& v) {
+        return dir[0] * (mjtNum)v.x + dir[1] * (mjtNum)v.y + dir[2] * (mjtNum)v.z;
       };
-      // MuJoCo's climb: greedy over each neighbourhood, strict improvement only. `neighbour_top`: the
-      // largest value among the end's neighbours (its last pass changed nothing), for the tie test.
+      // MuJoCo's climb: greedy over each neighbourhood (the one of the vertex the pass started at, in
+      // the graph's order), strict improvement only. `neighbour_top`: the largest value among the end's
+      // neighbours (its last pass changed nothing), for the tie test.
       mjtNum neighbour_top = -mjMAXVAL;
       auto climb = [&](int local) {
-        mjtNum top = dot_of(local);
+        mjtNum top = dot_of(hull.vertex[local]);
         bool change = true;
         while (change) {
           change = false;
           neighbour_top = -mjMAXVAL;
-          for (int i = vert_edgeadr[local], id; (id = edge_localid[i]) >= 0; ++i) {
-            const mjtNum dot = dot_of(id);
+          const HullGraph::Neighbour* end = hull.next.data() + hull.first[local + 1];
+          for (const HullGraph::Neighbour* e = hull.next.data() + hull.first[local]; e != end; ++e) {
+            const mjtNum dot = dot_of(*e);
             neighbour_top = std::max(neighbour_top, dot);
-            if (dot > top) top = dot, local = id, change = true;
+            if (dot > top) top = dot, local = e->id, change = true;
           }
         }
         return std::pair<int, mjtNum>(local, top);
@@ -294,8 +354,16 @@ int convex(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2, mj
   }
   PairMemory& pair = memory.pairs[(static_cast<std::uint64_t>(g1) << 32) | static_cast<std::uint32_t>(g2)];
   if (separated(m, d, g1, g2, margin, pair)) return 0;
-  Object obj1{m, d, g1, margin, pair.start[0].data(), pair.cold[0].data(), pair.proof[0].data(), pair.count[0]};
-  Object obj2{m, d, g2, margin, pair.start[1].data(), pair.cold[1].data(), pair.proof[1].data(), pair.count[1]};
+  // One side of the query: geom g, remembered as side k of the pair.
+  auto side = [&](int k, int g) {
+    const HullGraph* hull = nullptr;
+    if (m->geom_type[g] == mjGEOM_MESH && m->mesh_graphadr[m->geom_dataid[g]] >= 0)
+      hull = &hull_graph(m, m->geom_dataid[g]);
+    return Object{
+        m,   d, g, margin, pair.start[k].data(), pair.cold[k].data(), pair.proof[k].data(), pair.count[k],
+        hull};
+  };
+  Object obj1 = side(0, g1), obj2 = side(1, g2);
 
   ccd_t ccd;
   CCD_INIT(&ccd);
