@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <mutex>
 #include <vector>
 
@@ -26,26 +27,28 @@ using AddToScl = void (*)(mjtNum*, const mjtNum*, mjtNum, int);
 using SqrMatTD = void (*)(mjtNum*, const mjtNum*, const mjtNum*, int, int);
 using Dot = mjtNum (*)(const mjtNum*, const mjtNum*, int);
 using SolveM2 = void (*)(const mjModel*, mjData*, mjtNum*, const mjtNum*, int);
+using MulMatVec = void (*)(mjtNum*, const mjtNum*, const mjtNum*, int, int);
+using CholFactor = int (*)(mjtNum*, int, mjtNum);
 
-SolveM2 library_solve_m2() {
-  static const SolveM2 function = reinterpret_cast<SolveM2>(dlsym(RTLD_NEXT, "mj_solveM2"));
+// MuJoCo's own function of that name (the next definition after this library's), looked up once.
+template <typename Function, const char* kName>
+Function library() {
+  static const Function function = reinterpret_cast<Function>(dlsym(RTLD_NEXT, kName));
   return function;
 }
+constexpr char kSolveM2[] = "mj_solveM2", kDot[] = "mju_dot", kSqrMatTD[] = "mju_sqrMatTD",
+               kAddToScl[] = "mju_addToScl", kMulMatVec[] = "mju_mulMatVec", kMulMatTVec[] = "mju_mulMatTVec",
+               kCholFactor[] = "mju_cholFactor";
+SolveM2 library_solve_m2() { return library<SolveM2, kSolveM2>(); }
+Dot library_dot() { return library<Dot, kDot>(); }
+SqrMatTD library_sqr_mat_td() { return library<SqrMatTD, kSqrMatTD>(); }
+AddToScl library_add_to_scl() { return library<AddToScl, kAddToScl>(); }
+MulMatVec library_mul_mat_vec() { return library<MulMatVec, kMulMatVec>(); }
+MulMatVec library_mul_mat_t_vec() { return library<MulMatVec, kMulMatTVec>(); }
+CholFactor library_chol_factor() { return library<CholFactor, kCholFactor>(); }
 
-Dot library_dot() {
-  static const Dot function = reinterpret_cast<Dot>(dlsym(RTLD_NEXT, "mju_dot"));
-  return function;
-}
-
-SqrMatTD library_sqr_mat_td() {
-  static const SqrMatTD function = reinterpret_cast<SqrMatTD>(dlsym(RTLD_NEXT, "mju_sqrMatTD"));
-  return function;
-}
-
-AddToScl library_add_to_scl() {
-  static const AddToScl function = reinterpret_cast<AddToScl>(dlsym(RTLD_NEXT, "mju_addToScl"));
-  return function;
-}
+// Whether [a, a + n) and [b, b + m) share an element.
+bool overlap(const mjtNum* a, long n, const mjtNum* b, long m) { return a < b + m && b < a + n; }
 
 std::atomic<bool> g_simd{true};
 // A static initialiser runs before libgcc's CPU model is set up: initialise it first.
@@ -210,6 +213,43 @@ __attribute__((target("avx"))) mjtNum dot_avx(const mjtNum* vec1, const mjtNum* 
   return res;
 }
 
+// MuJoCo 2.2.2's mju_mulMatVec (res[r] = mju_dot(row r, vec, nc)), mju_mulMatTVec (res = 0, then
+// mju_addToScl(res, row r, vec[r], nc) for each r with vec[r] != 0, NaN included) and mju_cholFactor
+// (per column j: d = mat[j][j] - dot(row j, row j, j), raised to mindiag below it (rank - 1), stored as
+// sqrt(d); then mat[i][j] = (mat[i][j] - dot(row i, row j, j)) * (1 / that) for i > j), all read off
+// the library's machine code, with the same dot products and sums inlined instead of a call each.
+__attribute__((target("avx"))) void mul_mat_vec_avx(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int nr,
+                                                    int nc) {
+  for (int r = 0; r < nr; ++r) res[r] = dot_avx(mat + static_cast<long>(r) * nc, vec, nc);
+}
+
+__attribute__((target("avx"))) void mul_mat_t_vec_avx(mjtNum* res, const mjtNum* mat, const mjtNum* vec,
+                                                      int nr, int nc) {
+  for (int c = 0; c < nc; ++c) res[c] = 0;
+  for (int r = 0; r < nr; ++r)
+    if (vec[r] != 0 || vec[r] != vec[r]) add_to_scl_avx(res, mat + static_cast<long>(r) * nc, vec[r], nc);
+}
+
+__attribute__((target("avx"))) int chol_factor_avx(mjtNum* mat, int n, mjtNum mindiag) {
+  int rank = n;
+  for (int j = 0; j < n; ++j) {
+    mjtNum* row_j = mat + static_cast<long>(j) * n;
+    mjtNum diagonal = row_j[j];
+    if (j) diagonal -= dot_avx(row_j, row_j, j);
+    if (diagonal < mindiag) {
+      diagonal = mindiag;
+      --rank;
+    }
+    row_j[j] = std::sqrt(diagonal);
+    const mjtNum inverse = 1 / row_j[j];
+    for (int i = j + 1; i < n; ++i) {
+      mjtNum* row_i = mat + static_cast<long>(i) * n;
+      row_i[j] = (row_i[j] - dot_avx(row_i, row_j, j)) * inverse;
+    }
+  }
+  return rank;
+}
+
 // MuJoCo 2.2.2's mj_solveM2 (x = sqrt(inv(D)) inv(L') y for n vectors of nv; read off its machine code):
 // copy y to x; per vector, for i = nv-1 down to 0, unless dof i is simple (dof_simplenum) or tmp = x[i]
 // is zero, x[j] -= qLD[adr++] * tmp along i's parent chain from adr = dof_Madr[i] + 1; then x[i] *=
@@ -256,7 +296,9 @@ std::atomic<Dot> g_dot{dot_portable};
 
 bool choose_implementations(bool on) {
   const bool simd = on && g_has_avx && library_add_to_scl() != nullptr && library_sqr_mat_td() != nullptr &&
-                    library_dot() != nullptr && library_solve_m2() != nullptr;
+                    library_dot() != nullptr && library_solve_m2() != nullptr &&
+                    library_mul_mat_vec() != nullptr && library_mul_mat_t_vec() != nullptr &&
+                    library_chol_factor() != nullptr;
   g_simd = simd;
   g_add_to_scl = simd ? add_to_scl_checked_avx : add_to_scl_portable;
   g_dot = simd ? dot_avx : dot_portable;
@@ -276,6 +318,15 @@ void library_mju_addToScl(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
 mjtNum library_mju_dot(const mjtNum* vec1, const mjtNum* vec2, int n) { return library_dot()(vec1, vec2, n); }
 void library_mj_solveM2(const mjModel* m, mjData* d, mjtNum* x, const mjtNum* y, int n) {
   library_solve_m2()(m, d, x, y, n);
+}
+void library_mju_mulMatVec(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int nr, int nc) {
+  library_mul_mat_vec()(res, mat, vec, nr, nc);
+}
+void library_mju_mulMatTVec(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int nr, int nc) {
+  library_mul_mat_t_vec()(res, mat, vec, nr, nc);
+}
+int library_mju_cholFactor(mjtNum* mat, int n, mjtNum mindiag) {
+  return library_chol_factor()(mat, n, mindiag);
 }
 void library_mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag, int nr, int nc) {
   library_sqr_mat_td()(res, mat, diag, nr, nc);
@@ -306,4 +357,29 @@ extern "C" void mj_solveM2(const mjModel* m, mjData* d, mjtNum* x, const mjtNum*
     dexsynth::solve_m2_avx(m, d, x, y, n);
   else
     dexsynth::library_solve_m2()(m, d, x, y, n);
+}
+
+extern "C" void mju_mulMatVec(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int nr, int nc) {
+  // Written while read, an aliased res would see a different order here (MuJoCo never aliases them).
+  const long size = static_cast<long>(nr) * nc;
+  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx &&
+      !dexsynth::overlap(res, nr, mat, size) && !dexsynth::overlap(res, nr, vec, nc))
+    dexsynth::mul_mat_vec_avx(res, mat, vec, nr, nc);
+  else
+    dexsynth::library_mul_mat_vec()(res, mat, vec, nr, nc);
+}
+
+extern "C" void mju_mulMatTVec(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int nr, int nc) {
+  const long size = static_cast<long>(nr) * nc;
+  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx &&
+      !dexsynth::overlap(res, nc, mat, size) && !dexsynth::overlap(res, nc, vec, nr))
+    dexsynth::mul_mat_t_vec_avx(res, mat, vec, nr, nc);
+  else
+    dexsynth::library_mul_mat_t_vec()(res, mat, vec, nr, nc);
+}
+
+extern "C" int mju_cholFactor(mjtNum* mat, int n, mjtNum mindiag) {
+  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx)
+    return dexsynth::chol_factor_avx(mat, n, mindiag);
+  return dexsynth::library_chol_factor()(mat, n, mindiag);
 }

@@ -491,6 +491,46 @@ TEST(SimdBlas, SameBitsAsTheLibrarysFunctions) {
   }
 }
 
+// The AVX mju_mulMatVec, mju_mulMatTVec and mju_cholFactor against the library's, bit for bit: random
+// matrices with zeros (mju_mulMatTVec skips zero factors), Cholesky of random positive definite
+// matrices and of indefinite ones (pivots raised to mindiag, the rank returned).
+TEST(SimdBlas, MatrixVectorAndCholeskySameBitsAsTheLibrarys) {
+  if (!set_simd_blas(true)) GTEST_SKIP() << "no AVX";
+  Random random(13);
+  auto value = [&] { return random.uniform(0.0, 1.0) < 0.3 ? 0.0 : random.uniform(-2.0, 2.0); };
+  for (int trial = 0; trial < 120; ++trial) {
+    const int nr = 1 + trial % 37, nc = 1 + (trial * 5) % 31;
+    std::vector<double> mat(nr * nc), x(nc), y(nr);
+    for (double& v : mat) v = value();
+    for (double& v : x) v = value();
+    for (double& v : y) v = value();
+    std::vector<double> ours(nr, 1.0), theirs(nr, 2.0);
+    mju_mulMatVec(ours.data(), mat.data(), x.data(), nr, nc);
+    library_mju_mulMatVec(theirs.data(), mat.data(), x.data(), nr, nc);
+    ASSERT_EQ(0, std::memcmp(ours.data(), theirs.data(), nr * sizeof(double))) << nr << " x " << nc;
+    std::vector<double> ours_t(nc, 1.0), theirs_t(nc, 2.0);
+    mju_mulMatTVec(ours_t.data(), mat.data(), y.data(), nr, nc);
+    library_mju_mulMatTVec(theirs_t.data(), mat.data(), y.data(), nr, nc);
+    ASSERT_EQ(0, std::memcmp(ours_t.data(), theirs_t.data(), nc * sizeof(double))) << nr << " x " << nc;
+
+    // A A' + shift I: positive definite for shift > 0, indefinite below.
+    const int n = 1 + trial % 30;
+    const double shift = trial % 3 == 0 ? -0.5 : 1e-3;
+    std::vector<double> spd(n * n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        double sum = i == j ? shift : 0.0;
+        for (int k = 0; k < nc; ++k) sum += mat[(i % nr) * nc + k] * mat[(j % nr) * nc + k];
+        spd[i * n + j] = sum;
+      }
+    std::vector<double> spd2 = spd;
+    const double mindiag = trial % 2 ? 1e-10 : 0.5;
+    const int rank = mju_cholFactor(spd.data(), n, mindiag);
+    ASSERT_EQ(rank, library_mju_cholFactor(spd2.data(), n, mindiag)) << n;
+    ASSERT_EQ(0, std::memcmp(spd.data(), spd2.data(), n * n * sizeof(double))) << n;
+  }
+}
+
 // The AVX mj_solveM2 against the library's, bit for bit, on a real hand's factorised mass matrix
 // (ShadowHand: long chains, simple and non-simple dofs) with right-hand sides holding +0 and -0.
 TEST(SimdBlas, SolveM2SameBitsAsTheLibrarys) {
