@@ -128,6 +128,34 @@ struct Object {
   int last = 0;                  // the previous query's end, local id
 };
 
+struct Climb {
+  int end;               // local id
+  mjtNum top;            // dir . the end
+  mjtNum neighbour_top;  // the largest value among the end's neighbours
+};
+
+// MuJoCo's climb over a hull graph: greedy over each neighbourhood (that of the vertex the pass started
+// at, in the graph's order), strict improvement only, from local vertex `start` along dir (mesh frame).
+// The last pass changed nothing, so its largest value is the end's neighbours' (for the tie test).
+Climb climb(const HullGraph& hull, const mjtNum dir[3], int start) {
+  auto dot_of = [&](const HullGraph::Neighbour& v) {
+    return dir[0] * (mjtNum)v.x + dir[1] * (mjtNum)v.y + dir[2] * (mjtNum)v.z;
+  };
+  Climb c{start, dot_of(hull.vertex[start]), -mjMAXVAL};
+  bool change = true;
+  while (change) {
+    change = false;
+    c.neighbour_top = -mjMAXVAL;
+    const HullGraph::Neighbour* end = hull.next.data() + hull.first[c.end + 1];
+    for (const HullGraph::Neighbour* e = hull.next.data() + hull.first[c.end]; e != end; ++e) {
+      const mjtNum dot = dot_of(*e);
+      c.neighbour_top = std::max(c.neighbour_top, dot);
+      if (dot > c.top) c.top = dot, c.end = e->id, change = true;
+    }
+  }
+  return c;
+}
+
 // MuJoCo 2.2.2's mju_rotVecMat, mju_rotVecMatT, mju_dot3 and mju_sign: the same products summed in
 // the same order, so the same bits (the build contracts nothing into fused multiply-adds). Inlined: the
 // library's are a call through its PLT each, several per support query.
@@ -180,28 +208,6 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
       const HullGraph& hull = *o->hull;
       const int numvert = static_cast<int>(hull.vertex.size());
       const int* vert_globalid = hull.global;
-      auto dot_of = [&](const HullGraph::Neighbour& v) {
-        return dir[0] * (mjtNum)v.x + dir[1] * (mjtNum)v.y + dir[2] * (mjtNum)v.z;
-      };
-      // MuJoCo's climb: greedy over each neighbourhood (the one of the vertex the pass started at, in
-      // the graph's order), strict improvement only. `neighbour_top`: the largest value among the end's
-      // neighbours (its last pass changed nothing), for the tie test.
-      mjtNum neighbour_top = -mjMAXVAL;
-      auto climb = [&](int local) {
-        mjtNum top = dot_of(hull.vertex[local]);
-        bool change = true;
-        while (change) {
-          change = false;
-          neighbour_top = -mjMAXVAL;
-          const HullGraph::Neighbour* end = hull.next.data() + hull.first[local + 1];
-          for (const HullGraph::Neighbour* e = hull.next.data() + hull.first[local]; e != end; ++e) {
-            const mjtNum dot = dot_of(*e);
-            neighbour_top = std::max(neighbour_top, dot);
-            if (dot > top) top = dot, local = e->id, change = true;
-          }
-        }
-        return std::pair<int, mjtNum>(local, top);
-      };
       const bool indexed = o->query < kRemembered;
       int start = o->query < o->remembered ? o->start[o->query] : o->last;
       if (start < 0 || start >= numvert) start = 0;
@@ -229,24 +235,24 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
           return;
         }
       }
-      auto [local, top] = climb(start);
+      Climb c = climb(hull, dir, start);
       if (start != 0) {
         const mjtNum tolerance = 1e-6 * rbound * std::sqrt(dot3(dir, dir));
         // The maximum is the same from any start unless vertices tie: MPR asks for the support along
         // normals of faces it built from earlier support points, so whole faces often tie exactly and
         // the climb's start decides which vertex wins. A neighbour within a tolerance far above rounding
         // of the end means a possible tie: then climb from hull vertex 0 as MuJoCo does.
-        if (neighbour_top >= top - tolerance) {
-          std::tie(local, top) = climb(0);
+        if (c.neighbour_top >= c.top - tolerance) {
+          c = climb(hull, dir, 0);
           if (indexed) o->cold[o->query] = kColdCalls;
         }
       }
       if (indexed) {
-        o->start[o->query] = local;
-        o->proof[o->query] = {dir[0], dir[1], dir[2], top - neighbour_top};
+        o->start[o->query] = c.end;
+        o->proof[o->query] = {dir[0], dir[1], dir[2], c.top - c.neighbour_top};
       }
-      o->last = local;
-      best = vert_globalid[local];
+      o->last = c.end;
+      best = vert_globalid[c.end];
     }
     if (best < 0) {
       mju_zero3(res);  // MuJoCo warns and does the same; cannot happen for a mesh with vertices
@@ -261,40 +267,29 @@ void support(const void* obj, const ccd_vec3_t* direction, ccd_vec3_t* out) {
   for (int i = 0; i < 3; ++i) out->v[i] += p[i];
 }
 
-// max over geom g of n . x (n in world), for a box or a convex mesh; `start` is where a mesh's climb
-// begins and is left where it ended. A mesh's greedy climb can stop short of the maximum by float
-// rounding of its vertices (measured: 1.3e-9 m at a 5 cm hull), far below the test's tolerance.
-mjtNum support_value(const mjModel* m, const mjData* d, int g, const mjtNum n[3], int& start) {
+// max over geom g of n . x (n in world), for a box or a convex mesh (`hull`: its hull graph, or null);
+// `start` is where a mesh's climb begins and is left where it ended. A mesh's greedy climb can stop short
+// of the maximum by float rounding of its vertices (measured: 1.3e-9 m at a 5 cm hull), far below the
+// test's tolerance.
+mjtNum support_value(const mjModel* m, const mjData* d, int g, const HullGraph* hull, const mjtNum n[3],
+                     int& start) {
   mjtNum local[3];
   rotate_transposed(local, n, d->geom_xmat + 9 * g);
   const mjtNum* size = m->geom_size + 3 * g;
   mjtNum top;
   if (m->geom_type[g] == mjGEOM_BOX) {
     top = std::abs(local[0]) * size[0] + std::abs(local[1]) * size[1] + std::abs(local[2]) * size[2];
+  } else if (hull) {
+    if (start < 0 || start >= static_cast<int>(hull->vertex.size())) start = 0;
+    const Climb c = climb(*hull, local, start);
+    start = c.end;
+    top = c.top;
   } else {
     const int mesh = m->geom_dataid[g];
     const float* vert = m->mesh_vert + 3 * m->mesh_vertadr[mesh];
-    const int graph = m->mesh_graphadr[mesh];
-    auto dot_of = [&](const float* v) { return local[0] * v[0] + local[1] * v[1] + local[2] * v[2]; };
-    if (graph < 0) {
-      top = -mjMAXVAL;
-      for (int i = 0; i < m->mesh_vertnum[mesh]; ++i) top = std::max(top, dot_of(vert + 3 * i));
-    } else {
-      const int numvert = m->mesh_graph[graph];
-      const int* vert_edgeadr = m->mesh_graph + graph + 2;
-      const int* vert_globalid = m->mesh_graph + graph + 2 + numvert;
-      const int* edge_localid = m->mesh_graph + graph + 2 + 2 * numvert;
-      if (start < 0 || start >= numvert) start = 0;
-      top = dot_of(vert + 3 * vert_globalid[start]);
-      bool change = true;
-      while (change) {
-        change = false;
-        for (int i = vert_edgeadr[start], id; (id = edge_localid[i]) >= 0; ++i) {
-          const mjtNum dot = dot_of(vert + 3 * vert_globalid[id]);
-          if (dot > top) top = dot, start = id, change = true;
-        }
-      }
-    }
+    top = -mjMAXVAL;
+    for (int i = 0; i < m->mesh_vertnum[mesh]; ++i)
+      top = std::max(top, local[0] * vert[3 * i] + local[1] * vert[3 * i + 1] + local[2] * vert[3 * i + 2]);
   }
   return dot3(n, d->geom_xpos + 3 * g) + top;
 }
@@ -302,12 +297,13 @@ mjtNum support_value(const mjModel* m, const mjData* d, int g, const mjtNum n[3]
 // True when a plane normal to one of a few axes (the pair's last separating axis, the line between the
 // geoms' centres, a box's face normals) separates the two geoms by more than `margin` plus a tolerance
 // far above rounding: then MPR, which reports penetration only, finds none either, and is skipped.
-bool separated(const mjModel* m, const mjData* d, int g1, int g2, mjtNum margin, PairMemory& pair) {
+bool separated(const mjModel* m, const mjData* d, int g1, int g2, const HullGraph* hull1,
+               const HullGraph* hull2, mjtNum margin, PairMemory& pair) {
   const mjtNum tolerance = 1e-5 * (m->geom_rbound[g1] + m->geom_rbound[g2]);
   auto gap = [&](const mjtNum n[3]) {
     const mjtNum minus[3] = {-n[0], -n[1], -n[2]};
-    return -support_value(m, d, g2, minus, pair.axis_start[1]) -
-           support_value(m, d, g1, n, pair.axis_start[0]);
+    return -support_value(m, d, g2, hull2, minus, pair.axis_start[1]) -
+           support_value(m, d, g1, hull1, n, pair.axis_start[0]);
   };
   auto try_axis = [&](const mjtNum n[3]) {
     if (gap(n) <= margin + tolerance) return false;
@@ -353,17 +349,19 @@ int convex(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2, mj
     memory.pairs.clear();
   }
   PairMemory& pair = memory.pairs[(static_cast<std::uint64_t>(g1) << 32) | static_cast<std::uint32_t>(g2)];
-  if (separated(m, d, g1, g2, margin, pair)) return 0;
-  // One side of the query: geom g, remembered as side k of the pair.
-  auto side = [&](int k, int g) {
-    const HullGraph* hull = nullptr;
-    if (m->geom_type[g] == mjGEOM_MESH && m->mesh_graphadr[m->geom_dataid[g]] >= 0)
-      hull = &hull_graph(m, m->geom_dataid[g]);
+  auto hull_of = [&](int g) -> const HullGraph* {
+    if (m->geom_type[g] != mjGEOM_MESH || m->mesh_graphadr[m->geom_dataid[g]] < 0) return nullptr;
+    return &hull_graph(m, m->geom_dataid[g]);
+  };
+  const HullGraph *hull1 = hull_of(g1), *hull2 = hull_of(g2);
+  if (separated(m, d, g1, g2, hull1, hull2, margin, pair)) return 0;
+  // Side k of the pair's memory for geom g.
+  auto side = [&](int k, int g, const HullGraph* hull) {
     return Object{
         m,   d, g, margin, pair.start[k].data(), pair.cold[k].data(), pair.proof[k].data(), pair.count[k],
         hull};
   };
-  Object obj1 = side(0, g1), obj2 = side(1, g2);
+  Object obj1 = side(0, g1, hull1), obj2 = side(1, g2, hull2);
 
   ccd_t ccd;
   CCD_INIT(&ccd);
