@@ -29,6 +29,7 @@ using Dot = mjtNum (*)(const mjtNum*, const mjtNum*, int);
 using SolveM2 = void (*)(const mjModel*, mjData*, mjtNum*, const mjtNum*, int);
 using MulMatVec = void (*)(mjtNum*, const mjtNum*, const mjtNum*, int, int);
 using CholFactor = int (*)(mjtNum*, int, mjtNum);
+using CholSolve = void (*)(mjtNum*, const mjtNum*, const mjtNum*, int);
 
 // MuJoCo's own function of that name (the next definition after this library's), looked up once.
 template <typename Function, const char* kName>
@@ -38,7 +39,7 @@ Function library() {
 }
 constexpr char kSolveM2[] = "mj_solveM2", kDot[] = "mju_dot", kSqrMatTD[] = "mju_sqrMatTD",
                kAddToScl[] = "mju_addToScl", kMulMatVec[] = "mju_mulMatVec", kMulMatTVec[] = "mju_mulMatTVec",
-               kCholFactor[] = "mju_cholFactor";
+               kCholFactor[] = "mju_cholFactor", kCholSolve[] = "mju_cholSolve";
 SolveM2 library_solve_m2() { return library<SolveM2, kSolveM2>(); }
 Dot library_dot() { return library<Dot, kDot>(); }
 SqrMatTD library_sqr_mat_td() { return library<SqrMatTD, kSqrMatTD>(); }
@@ -46,6 +47,7 @@ AddToScl library_add_to_scl() { return library<AddToScl, kAddToScl>(); }
 MulMatVec library_mul_mat_vec() { return library<MulMatVec, kMulMatVec>(); }
 MulMatVec library_mul_mat_t_vec() { return library<MulMatVec, kMulMatTVec>(); }
 CholFactor library_chol_factor() { return library<CholFactor, kCholFactor>(); }
+CholSolve library_chol_solve() { return library<CholSolve, kCholSolve>(); }
 
 // Whether [a, a + n) and [b, b + m) share an element.
 bool overlap(const mjtNum* a, long n, const mjtNum* b, long m) { return a < b + m && b < a + n; }
@@ -250,6 +252,22 @@ __attribute__((target("avx"))) int chol_factor_avx(mjtNum* mat, int n, mjtNum mi
   return rank;
 }
 
+// MuJoCo 2.2.2's mju_cholSolve (read off its machine code): res = vec; forward, res[i] = (res[i] -
+// dot(row i, res, i)) / mat[i][i]; backward, res[i] -= mat[j][i] * res[j] for j = i+1 .. n-1 in turn,
+// then res[i] /= mat[i][i].
+__attribute__((target("avx"))) void chol_solve_avx(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int n) {
+  if (res != vec)
+    for (int i = 0; i < n; ++i) res[i] = vec[i];
+  for (int i = 0; i < n; ++i) {
+    if (i) res[i] -= dot_avx(mat + static_cast<long>(i) * n, res, i);
+    res[i] /= mat[static_cast<long>(i) * (n + 1)];
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    for (int j = i + 1; j < n; ++j) res[i] -= mat[static_cast<long>(j) * n + i] * res[j];
+    res[i] /= mat[static_cast<long>(i) * (n + 1)];
+  }
+}
+
 // MuJoCo 2.2.2's mj_solveM2 (x = sqrt(inv(D)) inv(L') y for n vectors of nv; read off its machine code):
 // copy y to x; per vector, for i = nv-1 down to 0, unless dof i is simple (dof_simplenum) or tmp = x[i]
 // is zero, x[j] -= qLD[adr++] * tmp along i's parent chain from adr = dof_Madr[i] + 1; then x[i] *=
@@ -298,7 +316,7 @@ bool choose_implementations(bool on) {
   const bool simd = on && g_has_avx && library_add_to_scl() != nullptr && library_sqr_mat_td() != nullptr &&
                     library_dot() != nullptr && library_solve_m2() != nullptr &&
                     library_mul_mat_vec() != nullptr && library_mul_mat_t_vec() != nullptr &&
-                    library_chol_factor() != nullptr;
+                    library_chol_factor() != nullptr && library_chol_solve() != nullptr;
   g_simd = simd;
   g_add_to_scl = simd ? add_to_scl_checked_avx : add_to_scl_portable;
   g_dot = simd ? dot_avx : dot_portable;
@@ -327,6 +345,9 @@ void library_mju_mulMatTVec(mjtNum* res, const mjtNum* mat, const mjtNum* vec, i
 }
 int library_mju_cholFactor(mjtNum* mat, int n, mjtNum mindiag) {
   return library_chol_factor()(mat, n, mindiag);
+}
+void library_mju_cholSolve(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int n) {
+  library_chol_solve()(res, mat, vec, n);
 }
 void library_mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag, int nr, int nc) {
   library_sqr_mat_td()(res, mat, diag, nr, nc);
@@ -382,4 +403,14 @@ extern "C" int mju_cholFactor(mjtNum* mat, int n, mjtNum mindiag) {
   if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx)
     return dexsynth::chol_factor_avx(mat, n, mindiag);
   return dexsynth::library_chol_factor()(mat, n, mindiag);
+}
+
+extern "C" void mju_cholSolve(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int n) {
+  // res may be vec (MuJoCo solves in place), not a part of mat or a shifted vec.
+  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx &&
+      !dexsynth::overlap(res, n, mat, static_cast<long>(n) * n) &&
+      (res == vec || !dexsynth::overlap(res, n, vec, n)))
+    dexsynth::chol_solve_avx(res, mat, vec, n);
+  else
+    dexsynth::library_chol_solve()(res, mat, vec, n);
 }

@@ -491,9 +491,10 @@ TEST(SimdBlas, SameBitsAsTheLibrarysFunctions) {
   }
 }
 
-// The AVX mju_mulMatVec, mju_mulMatTVec and mju_cholFactor against the library's, bit for bit: random
-// matrices with zeros (mju_mulMatTVec skips zero factors), Cholesky of random positive definite
-// matrices and of indefinite ones (pivots raised to mindiag, the rank returned).
+// The AVX mju_mulMatVec, mju_mulMatTVec, mju_cholFactor and mju_cholSolve against the library's, bit
+// for bit: random matrices with zeros (mju_mulMatTVec skips zero factors), Cholesky of random positive
+// definite matrices and of indefinite ones (pivots raised to mindiag, the rank returned), solves with
+// those factors, in place and not.
 TEST(SimdBlas, MatrixVectorAndCholeskySameBitsAsTheLibrarys) {
   if (!set_simd_blas(true)) GTEST_SKIP() << "no AVX";
   Random random(13);
@@ -528,6 +529,15 @@ TEST(SimdBlas, MatrixVectorAndCholeskySameBitsAsTheLibrarys) {
     const int rank = mju_cholFactor(spd.data(), n, mindiag);
     ASSERT_EQ(rank, library_mju_cholFactor(spd2.data(), n, mindiag)) << n;
     ASSERT_EQ(0, std::memcmp(spd.data(), spd2.data(), n * n * sizeof(double))) << n;
+    std::vector<double> b(n), ours_x(n, 1.0), theirs_x(n, 2.0);
+    for (double& v : b) v = value();
+    mju_cholSolve(ours_x.data(), spd.data(), b.data(), n);
+    library_mju_cholSolve(theirs_x.data(), spd.data(), b.data(), n);
+    ASSERT_EQ(0, std::memcmp(ours_x.data(), theirs_x.data(), n * sizeof(double))) << n;
+    std::vector<double> in_place = b, in_place2 = b;  // MuJoCo solves in place too
+    mju_cholSolve(in_place.data(), spd.data(), in_place.data(), n);
+    library_mju_cholSolve(in_place2.data(), spd.data(), in_place2.data(), n);
+    ASSERT_EQ(0, std::memcmp(in_place.data(), in_place2.data(), n * sizeof(double))) << n;
   }
 }
 

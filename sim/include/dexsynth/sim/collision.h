@@ -32,12 +32,12 @@ bool set_warm_started_convex_collision(bool on);
 bool warm_started_convex_collision();
 
 /// MuJoCo's mju_sqrMatTD, mju_addToScl and mju_dot (its dense constraint projection J M^-1 J' and Newton
-/// Hessian), mju_mulMatVec, mju_mulMatTVec, mju_cholFactor (Newton's Cholesky) and mj_solveM2 (the
-/// projection's back-substitution) are defined in libdexsynth_sim.so
-/// (blas.cpp) and so replace the library's for MuJoCo's own calls: with AVX, every product and sum in the
-/// library's order (no fused multiply-add, which rounds once), so the same bits. On by default where the CPU
-/// has AVX; off, the library's own runs. Returns whether it is now on. Process-wide: do not switch while
-/// other threads simulate.
+/// Hessian), mju_mulMatVec, mju_mulMatTVec, mju_cholFactor and mju_cholSolve (Newton's Cholesky) and
+/// mj_solveM2 (the projection's back-substitution) are defined in libdexsynth_sim.so (blas.cpp) and so
+/// replace the library's for MuJoCo's own calls: with AVX, every product and sum in the library's order (no
+/// fused multiply-add, which rounds once), so the same bits. On by default where the CPU has AVX; off, the
+/// library's own runs. Returns whether it is now on. Process-wide: do not switch while other threads
+/// simulate.
 bool set_simd_blas(bool on);
 bool simd_blas();
 /// The library's own functions (for tests).
@@ -48,5 +48,6 @@ void library_mju_sqrMatTD(double* res, const double* mat, const double* diag, in
 void library_mju_mulMatVec(double* res, const double* mat, const double* vec, int nr, int nc);
 void library_mju_mulMatTVec(double* res, const double* mat, const double* vec, int nr, int nc);
 int library_mju_cholFactor(double* mat, int n, double mindiag);
+void library_mju_cholSolve(double* res, const double* mat, const double* vec, int n);
 
 }  // namespace dexsynth
