@@ -97,12 +97,12 @@ __attribute__((target("avx"))) inline __m256i first_lanes(int count) {
 }
 
 // out[0, 4 kBlocks) = sum over e of factor[e] * in[row[e] * nc + (0, 4 kBlocks)], each product added to
-// the running sum in the order of e, from +0. Masked: the last block's lanes past the row's end
-// (`last`) are neither read nor written.
+// the running sum in the order of e, from +0. Masked: the last block's lanes from `last_lanes` on (past
+// the row's end) are neither read nor written.
 template <int kBlocks, bool kMasked>
-__attribute__((target("avx"))) inline void sum_rows(const mjtNum* in, int nc, const int* row,
-                                                    const mjtNum* factor, int count, __m256i last,
-                                                    mjtNum* out) {
+__attribute__((target("avx"))) void sum_rows(const mjtNum* in, int nc, const int* row, const mjtNum* factor,
+                                             int count, int last_lanes, mjtNum* out) {
+  const __m256i last = first_lanes(last_lanes);
   __m256d sum[kBlocks];
   for (int b = 0; b < kBlocks; ++b) sum[b] = _mm256_setzero_pd();
   for (int e = 0; e < count; ++e) {
@@ -121,6 +121,12 @@ __attribute__((target("avx"))) inline void sum_rows(const mjtNum* in, int nc, co
       _mm256_storeu_pd(out + 4 * b, sum[b]);
   }
 }
+
+// sum_rows for 1 to 4 blocks, the last one whole or masked.
+using SumRows = void (*)(const mjtNum*, int, const int*, const mjtNum*, int, int, mjtNum*);
+constexpr SumRows kSumRows[8] = {sum_rows<1, false>, sum_rows<1, true>,  sum_rows<2, false>,
+                                 sum_rows<2, true>,  sum_rows<3, false>, sum_rows<3, true>,
+                                 sum_rows<4, false>, sum_rows<4, true>};
 
 // MuJoCo 2.2.2's mju_sqrMatTD (res = mat' diag mat, nc x nc, from nr x nc; diag NULL: identity): zero
 // res; for each row j with diag[j] != 0 and each i with tmp = mat[j][i] != 0 (times diag[j]), add
@@ -150,35 +156,9 @@ __attribute__((target("avx"))) void sqr_mat_td_avx(mjtNum* res, const mjtNum* ma
     for (int k = 0; k <= i; k += 16) {
       const int blocks = std::min(4, (i - k) / 4 + 1);
       const bool masked = nc - k < 4 * blocks;
-      const __m256i last = first_lanes(nc - k - 4 * (blocks - 1));
       const mjtNum* in = mat + k;
       mjtNum* out = res + i * nc + k;
-      switch (blocks * 2 + masked) {
-        case 2:
-          sum_rows<1, false>(in, nc, row, factor, count, last, out);
-          break;
-        case 3:
-          sum_rows<1, true>(in, nc, row, factor, count, last, out);
-          break;
-        case 4:
-          sum_rows<2, false>(in, nc, row, factor, count, last, out);
-          break;
-        case 5:
-          sum_rows<2, true>(in, nc, row, factor, count, last, out);
-          break;
-        case 6:
-          sum_rows<3, false>(in, nc, row, factor, count, last, out);
-          break;
-        case 7:
-          sum_rows<3, true>(in, nc, row, factor, count, last, out);
-          break;
-        case 8:
-          sum_rows<4, false>(in, nc, row, factor, count, last, out);
-          break;
-        default:
-          sum_rows<4, true>(in, nc, row, factor, count, last, out);
-          break;
-      }
+      kSumRows[(blocks - 1) * 2 + masked](in, nc, row, factor, count, nc - k - 4 * (blocks - 1), out);
     }
   }
   for (int i = 0; i < nc; ++i)
@@ -328,6 +308,9 @@ const bool g_chosen = choose_implementations(true);
 
 bool set_simd_blas(bool on) { return choose_implementations(on); }
 
+// Whether the AVX implementations are chosen (the per-call test of the replaced functions).
+inline bool simd_on() { return g_simd.load(std::memory_order_relaxed) && g_has_avx; }
+
 bool simd_blas() { return g_simd && g_has_avx; }
 
 void library_mju_addToScl(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
@@ -361,7 +344,7 @@ extern "C" void mju_addToScl(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) 
 
 extern "C" void mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag, int nr, int nc) {
   // MuJoCo never passes overlapping res and mat here (res is nc x nc scratch or efc_AR / the Hessian).
-  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx) {
+  if (dexsynth::simd_on()) {
     dexsynth::sqr_mat_td_avx(res, mat, diag, nr, nc);
   } else {
     dexsynth::library_sqr_mat_td()(res, mat, diag, nr, nc);
@@ -374,41 +357,36 @@ extern "C" mjtNum mju_dot(const mjtNum* vec1, const mjtNum* vec2, int n) {
 
 extern "C" void mj_solveM2(const mjModel* m, mjData* d, mjtNum* x, const mjtNum* y, int n) {
   // x and y are distinct arrays in MuJoCo's one call (mj_projectConstraint: scratch from efc_J).
-  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx && x != y)
+  if (dexsynth::simd_on() && x != y)
     dexsynth::solve_m2_avx(m, d, x, y, n);
   else
     dexsynth::library_solve_m2()(m, d, x, y, n);
 }
 
+// Written while read, a res aliasing mat or vec would see a different order here (MuJoCo never aliases
+// them): such calls go to the library's.
 extern "C" void mju_mulMatVec(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int nr, int nc) {
-  // Written while read, an aliased res would see a different order here (MuJoCo never aliases them).
-  const long size = static_cast<long>(nr) * nc;
-  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx &&
-      !dexsynth::overlap(res, nr, mat, size) && !dexsynth::overlap(res, nr, vec, nc))
-    dexsynth::mul_mat_vec_avx(res, mat, vec, nr, nc);
-  else
-    dexsynth::library_mul_mat_vec()(res, mat, vec, nr, nc);
+  using namespace dexsynth;
+  const bool apart = !overlap(res, nr, mat, static_cast<long>(nr) * nc) && !overlap(res, nr, vec, nc);
+  const MulMatVec function = simd_on() && apart ? mul_mat_vec_avx : library_mul_mat_vec();
+  function(res, mat, vec, nr, nc);
 }
 
 extern "C" void mju_mulMatTVec(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int nr, int nc) {
-  const long size = static_cast<long>(nr) * nc;
-  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx &&
-      !dexsynth::overlap(res, nc, mat, size) && !dexsynth::overlap(res, nc, vec, nr))
-    dexsynth::mul_mat_t_vec_avx(res, mat, vec, nr, nc);
-  else
-    dexsynth::library_mul_mat_t_vec()(res, mat, vec, nr, nc);
+  using namespace dexsynth;
+  const bool apart = !overlap(res, nc, mat, static_cast<long>(nr) * nc) && !overlap(res, nc, vec, nr);
+  const MulMatVec function = simd_on() && apart ? mul_mat_t_vec_avx : library_mul_mat_t_vec();
+  function(res, mat, vec, nr, nc);
 }
 
 extern "C" int mju_cholFactor(mjtNum* mat, int n, mjtNum mindiag) {
-  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx)
-    return dexsynth::chol_factor_avx(mat, n, mindiag);
+  if (dexsynth::simd_on()) return dexsynth::chol_factor_avx(mat, n, mindiag);
   return dexsynth::library_chol_factor()(mat, n, mindiag);
 }
 
 extern "C" void mju_cholSolve(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int n) {
   // res may be vec (MuJoCo solves in place), not a part of mat or a shifted vec.
-  if (dexsynth::g_simd.load(std::memory_order_relaxed) && dexsynth::g_has_avx &&
-      !dexsynth::overlap(res, n, mat, static_cast<long>(n) * n) &&
+  if (dexsynth::simd_on() && !dexsynth::overlap(res, n, mat, static_cast<long>(n) * n) &&
       (res == vec || !dexsynth::overlap(res, n, vec, n)))
     dexsynth::chol_solve_avx(res, mat, vec, n);
   else
