@@ -42,16 +42,28 @@ struct PairMemory {
   std::array<int, 2> axis_start{0, 0};
 };
 
-// Models deleted so far (mj_deleteModel below counts them): a proof is about a model's meshes, and a new
-// model can be allocated where a deleted one was.
+// Models deleted so far (forget_collision_memory, called by SimScene and by mj_deleteModel below): a
+// proof is about a model's meshes, and a new model can be allocated where a deleted one was.
 std::atomic<std::uint64_t> g_deleted_models{0};
+
+// What identifies a model to the memories below: its address, the deletions so far, and (should a model
+// be deleted past both, by MuJoCo's own mj_deleteModel where the link order puts MuJoCo first) the sizes
+// of its buffer and of its mesh data.
+struct ModelKey {
+  const mjModel* model = nullptr;
+  std::uint64_t deleted_models = 0;
+  int nbuffer = 0, nmeshvert = 0, nmeshgraph = 0;
+  static ModelKey of(const mjModel* m) {
+    return {m, g_deleted_models.load(std::memory_order_acquire), m->nbuffer, m->nmeshvert, m->nmeshgraph};
+  }
+  bool operator==(const ModelKey&) const = default;
+};
 
 // Per thread: one scene's mjData at a time (validate_batch keeps one per thread), forgotten when any
 // model is deleted.
 struct Memory {
-  const mjModel* model = nullptr;
+  ModelKey model;
   const mjData* data = nullptr;
-  std::uint64_t deleted_models = 0;
   std::unordered_map<std::uint64_t, PairMemory> pairs;
 };
 thread_local Memory t_memory;
@@ -71,8 +83,7 @@ struct HullGraph {
 
 // Per thread, per model: forgotten when another model is used or any model is deleted.
 struct HullMemory {
-  const mjModel* model = nullptr;
-  std::uint64_t deleted_models = 0;
+  ModelKey model;
   std::vector<std::unique_ptr<HullGraph>> meshes;
 };
 thread_local HullMemory t_hulls;
@@ -80,10 +91,9 @@ thread_local HullMemory t_hulls;
 // The climb layout of mesh `mesh` (which has a hull graph).
 const HullGraph& hull_graph(const mjModel* m, int mesh) {
   HullMemory& memory = t_hulls;
-  const std::uint64_t deleted_models = g_deleted_models.load(std::memory_order_acquire);
-  if (memory.model != m || memory.deleted_models != deleted_models) {
-    memory.model = m;
-    memory.deleted_models = deleted_models;
+  const ModelKey key = ModelKey::of(m);
+  if (!(memory.model == key)) {
+    memory.model = key;
     memory.meshes.clear();
     memory.meshes.resize(m->nmesh);
   }
@@ -341,11 +351,10 @@ std::mutex g_mutex;
 int convex(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2, mjtNum margin) {
   if (m->opt.enableflags & mjENBL_MULTICCD) return g_mujoco_convex(m, d, con, g1, g2, margin);
   Memory& memory = t_memory;
-  const std::uint64_t deleted_models = g_deleted_models.load(std::memory_order_acquire);
-  if (memory.model != m || memory.data != d || memory.deleted_models != deleted_models) {
-    memory.model = m;
+  const ModelKey key = ModelKey::of(m);
+  if (!(memory.model == key) || memory.data != d) {
+    memory.model = key;
     memory.data = d;
-    memory.deleted_models = deleted_models;
     memory.pairs.clear();
   }
   PairMemory& pair = memory.pairs[(static_cast<std::uint64_t>(g1) << 32) | static_cast<std::uint32_t>(g2)];
@@ -413,12 +422,15 @@ bool warm_started_convex_collision() {
   return g_installed;
 }
 
+void forget_collision_memory() { g_deleted_models.fetch_add(1, std::memory_order_release); }
+
 }  // namespace dexsynth
 
-// Takes the place of MuJoCo's (as blas.cpp's functions do) to count deletions, then calls it.
+// Takes the place of MuJoCo's (as blas.cpp's functions do, where the link order puts this library first)
+// to count deletions of models made by anyone, then calls it.
 extern "C" void mj_deleteModel(mjModel* m) {
   using DeleteModel = void (*)(mjModel*);
   static const DeleteModel library = reinterpret_cast<DeleteModel>(dlsym(RTLD_NEXT, "mj_deleteModel"));
-  dexsynth::g_deleted_models.fetch_add(1, std::memory_order_release);
+  dexsynth::forget_collision_memory();
   library(m);
 }

@@ -456,6 +456,13 @@ void sort_pairs_by_geom(mjModel* m) {
   permute(m->pair_friction, 5);
 }
 
+// What the convex collision remembers of the model is forgotten first: a new model can be allocated where
+// this one was.
+void delete_model(mjModel* model) {
+  forget_collision_memory();
+  mj_deleteModel(model);
+}
+
 }  // namespace
 
 void install_mujoco_handlers() {
@@ -468,12 +475,12 @@ void install_mujoco_handlers() {
 }
 
 SimScene::~SimScene() {
-  if (model_) mj_deleteModel(model_);
+  if (model_) delete_model(model_);
 }
 SimScene::SimScene(SimScene&& other) noexcept { *this = std::move(other); }
 SimScene& SimScene::operator=(SimScene&& other) noexcept {
   if (this == &other) return *this;
-  if (model_) mj_deleteModel(model_);
+  if (model_) delete_model(model_);
   model_ = other.model_;
   other.model_ = nullptr;
   hand_ = other.hand_;
@@ -554,7 +561,7 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
       in.excluded.push_back({mj_id2name(m, mjOBJ_BODY, a), mj_id2name(m, mjOBJ_BODY, b)});
     mj_deleteData(d);
     if (!in.excluded.empty()) {
-      mj_deleteModel(scene.model_);
+      delete_model(scene.model_);
       scene.model_ = nullptr;
       scene.mjcf_ = generate_mjcf(in);
       scene.model_ = compile(scene.mjcf_);

@@ -31,6 +31,12 @@ bool set_warm_started_convex_collision(bool on);
 /// Whether the replacement is installed.
 bool warm_started_convex_collision();
 
+/// Forgets what the replacement remembers of every model (where support climbs ended, the proofs that
+/// let it skip them, the hull layouts), in every thread: to be called before a model is deleted, since
+/// a new one can be allocated at its address. SimScene does; so does mj_deleteModel where the link
+/// order puts libdexsynth_sim.so before libmujoco.so (as it does for dexsynth's executables).
+void forget_collision_memory();
+
 /// MuJoCo's mju_sqrMatTD, mju_addToScl and mju_dot (its dense constraint projection J M^-1 J' and Newton
 /// Hessian), mju_mulMatVec, mju_mulMatTVec, mju_cholFactor and mju_cholSolve (Newton's Cholesky) and
 /// mj_solveM2 (the projection's back-substitution) are defined in libdexsynth_sim.so (blas.cpp) and so
