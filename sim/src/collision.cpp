@@ -121,8 +121,6 @@ const HullGraph& hull_graph(const mjModel* m, int mesh) {
   return *hull;
 }
 
-struct HullGraph;
-
 // One side of a query: what MuJoCo's mjtCCD holds, plus where its climbs start and end.
 struct Object {
   const mjModel* m;
