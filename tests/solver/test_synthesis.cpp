@@ -23,6 +23,12 @@ SurfaceSamples sphere_surface(const Eigen::Vector3d& centre, double radius, int 
   return samples;
 }
 
+// The 4 cm sphere at the origin: its exact field and 2048 surface samples.
+struct CentredSphere {
+  SphereField field{Eigen::Vector3d::Zero(), 0.04};
+  SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
+};
+
 double median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
   return values[values.size() / 2];
@@ -30,8 +36,8 @@ double median(std::vector<double> values) {
 
 TEST(Synthesis, AllegroGraspsTouchTheSphereWithoutPenetrating) {
   const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
-  const SphereField field(Eigen::Vector3d::Zero(), 0.04);
-  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
+  const CentredSphere sphere;
+  const SynthesisObject& object = sphere.object;
   SynthesisOptions options;
   options.num_grasps = 12;
   options.seed = 3;
@@ -53,8 +59,8 @@ TEST(Synthesis, AllegroGraspsTouchTheSphereWithoutPenetrating) {
 // the same grasps polished without it until the iteration limit.
 TEST(Synthesis, IpoptStagnationStopKeepsTheEnergyOfALongPolish) {
   const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
-  const SphereField field(Eigen::Vector3d::Zero(), 0.04);
-  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
+  const CentredSphere sphere;
+  const SynthesisObject& object = sphere.object;
   SynthesisOptions options;
   options.num_grasps = 8;
   options.seed = 5;
@@ -140,8 +146,8 @@ TEST(Synthesis, ContactOverrideFileGivesTheContactPoints) {
   ASSERT_EQ(loaded.num_fingers(), automatic.num_fingers());
   EXPECT_LT((loaded.per_finger[1][1].p_L - automatic.per_finger[1][1].p_L).norm(), 1e-5);
 
-  const SphereField field(Eigen::Vector3d::Zero(), 0.04);
-  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
+  const CentredSphere sphere;
+  const SynthesisObject& object = sphere.object;
   SynthesisOptions options;
   options.num_grasps = 8;
   options.seed = 5;
@@ -196,8 +202,8 @@ TEST(Synthesis, SameSeedSameGraspsWhateverTheThreadCount) {
 
 TEST(Synthesis, PalmConeHolds) {
   const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
-  const SphereField field(Eigen::Vector3d::Zero(), 0.04);
-  const SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
+  const CentredSphere sphere;
+  const SynthesisObject& object = sphere.object;
   SynthesisOptions options;
   options.num_grasps = 6;
   options.palm = PalmConstraint{Eigen::Vector3d(0, 0, -1), 20.0};
