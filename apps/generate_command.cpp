@@ -11,7 +11,7 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/dataset/synthesis_table.h"
 #include "dexsynth/kinematics/hand_model.h"
-#include "dexsynth/sim/hdf5_table.h"
+#include "dexsynth/io/hdf5_table.h"
 #include "synthesis_cli.h"
 
 namespace dexsynth::cli {

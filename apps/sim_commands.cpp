@@ -12,7 +12,7 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/random.h"
 #include "dexsynth/sim/closing.h"
-#include "dexsynth/sim/grasp_file.h"
+#include "dexsynth/io/grasp_file.h"
 #include "dexsynth/sim/render.h"
 #include "dexsynth/sim/results_file.h"
 #include "dexsynth/sim/validator.h"

@@ -22,7 +22,7 @@
 #include "dexsynth/core/random.h"
 #include "dexsynth/sim/closing.h"
 #include "dexsynth/sim/collision.h"
-#include "dexsynth/sim/grasp_file.h"
+#include "dexsynth/io/grasp_file.h"
 #include "dexsynth/sim/validator.h"
 
 // MuJoCo 2.2.2 exports its collision table (engine_collision_driver.h), not its type.

@@ -13,7 +13,7 @@
 #include "dexsynth/core/hash.h"
 #include "dexsynth/dataset/synthesis_table.h"
 #include "dexsynth/kinematics/hand_model.h"
-#include "dexsynth/sim/hdf5_table.h"
+#include "dexsynth/io/hdf5_table.h"
 #include "run_folder.h"
 
 namespace dexsynth {
@@ -45,7 +45,7 @@ nlohmann::json settings_json(const BuildOptions& options) {
   nlohmann::json objects = nlohmann::json::array();
   for (const ObjectSource& object : options.objects)
     objects.push_back({{"name", object.name}, {"source", object.source}});
-  return {{"format", "dexsynth-dataset-run 1"},
+  return {{"format", "dexsynth-dataset-run 2"},
           {"hand_urdf", fs::absolute(options.hand_urdf).lexically_normal().string()},
           {"hand_content_hash", run_folder::file_hash(options.hand_urdf)},
           {"grasps_per_object", options.grasps_per_object},

@@ -12,7 +12,7 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
 #include "dexsynth/kinematics/hand_model.h"
-#include "dexsynth/sim/hdf5_table.h"
+#include "dexsynth/io/hdf5_table.h"
 #include "dexsynth/sim/results_file.h"
 #include "dexsynth/sim/sim_object.h"
 #include "run_folder.h"
@@ -38,11 +38,11 @@ FilterInput read_input(const fs::path& input, const FilterOptions& options) {
   in.rows = static_cast<long>(in.table.at("q", where).rows);
   const Array& object_index =
       in.table.at("object_index", where + " (not a dataset file: made by dataset build?)");
-  in.object_names = in.table.at("objects/name", where).text;
-  in.object_sources = in.table.at("objects/source", where).text;
+  in.object_names = in.table.at("objects/name", where).text();
+  in.object_sources = in.table.at("objects/source", where).text();
   in.rows_of_object.resize(in.object_names.size());
   for (long r = 0; r < in.rows; ++r) {
-    const int o = object_index.i32[r];
+    const int o = object_index.i32()[r];
     require_input(o >= 0 && o < static_cast<int>(in.object_names.size()),
                   where + ": row " + std::to_string(r) + " has object_index " + std::to_string(o) +
                       ", the table has " + std::to_string(in.object_names.size()) + " objects");
@@ -75,7 +75,7 @@ int num_parts(const FilterInput& in, int object, int part_size) {
 }
 
 nlohmann::json settings_json(const fs::path& input, const FilterInput& in, const FilterOptions& options) {
-  const std::vector<double>& q = in.table.at("q").f64;
+  const std::vector<double>& q = in.table.at("q").f64();
   std::map<std::string, int> overrides(options.validate.controller.overrides.begin(),
                                        options.validate.controller.overrides.end());
   return {{"format", "dexsynth-filter-run 1"},
@@ -240,12 +240,12 @@ bool merge_filter(const fs::path& input, const fs::path& output, const FilterOpt
   const long n = in.rows;
   std::vector<Eigen::Index> position(n, -1);
   if (!results.arrays.empty()) {
-    const std::vector<std::int32_t>& source_row = results.arrays.at("source_row").i32;
+    const std::vector<std::int32_t>& source_row = results.arrays.at("source_row").i32();
     for (size_t i = 0; i < source_row.size(); ++i) position[source_row[i]] = static_cast<Eigen::Index>(i);
   }
   std::vector<Eigen::Index> kept_rows, kept_results;
   std::vector<std::int32_t> tested(num_objects, 0), kept(num_objects, 0);
-  const std::vector<std::int32_t>& object_index = in.table.at("object_index").i32;
+  const std::vector<std::int32_t>& object_index = in.table.at("object_index").i32();
   long num_tested = 0;
   for (const auto& rows : in.rows_of_object) num_tested += static_cast<long>(rows.size());
   require_input(!results.arrays.empty() || num_tested == 0,
@@ -259,8 +259,8 @@ bool merge_filter(const fs::path& input, const fs::path& output, const FilterOpt
     if (i < 0) continue;  // not tested (max_per_object)
     ++tested[object_index[r]];
     const bool keep = options.keep == KeepRows::kAll ||
-                      (options.keep == KeepRows::kSuccess ? results.arrays.at("success").u8[i] != 0
-                                                          : results.arrays.at("filter_success").u8[i] != 0);
+                      (options.keep == KeepRows::kSuccess ? results.arrays.at("success").u8()[i] != 0
+                                                          : results.arrays.at("filter_success").u8()[i] != 0);
     if (!keep) continue;
     kept_rows.push_back(r);
     kept_results.push_back(i);

@@ -12,7 +12,7 @@
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
-#include "dexsynth/sim/hdf5_table.h"
+#include "dexsynth/io/hdf5_table.h"
 
 namespace dexsynth::run_folder {
 

@@ -38,8 +38,8 @@ std::vector<double> column(const Table& table, const std::string& name,
 
 DatasetStats dataset_stats(const Table& table) {
   const Eigen::MatrixXd Q = table.at("q", "stats").matrix();
-  const std::vector<std::int32_t>& object_index = table.at("object_index", "stats").i32;
-  const std::vector<std::string>& names = table.at("objects/name", "stats").text;
+  const std::vector<std::int32_t>& object_index = table.at("object_index", "stats").i32();
+  const std::vector<std::string>& names = table.at("objects/name", "stats").text();
   std::set<std::string> protocols;
   for (const auto& [name, array] : table.arrays) {
     const size_t slash = name.find('/');
@@ -69,13 +69,13 @@ DatasetStats dataset_stats(const Table& table) {
     for (const std::string& protocol : protocols) {
       ProtocolCounts& counts = s.protocols[protocol];
       if (table.has(protocol + "/success")) {
-        const std::vector<std::uint8_t>& success = table.at(protocol + "/success").u8;
+        const std::vector<std::uint8_t>& success = table.at(protocol + "/success").u8();
         counts.rows = static_cast<long>(of.size());
         for (Eigen::Index r : of) counts.success += success[r];
       }
       if (table.has("objects/" + protocol + "_tested")) {
-        const std::vector<std::int32_t>& tested = table.at("objects/" + protocol + "_tested").i32;
-        const std::vector<std::int32_t>& kept = table.at("objects/" + protocol + "_kept").i32;
+        const std::vector<std::int32_t>& tested = table.at("objects/" + protocol + "_tested").i32();
+        const std::vector<std::int32_t>& kept = table.at("objects/" + protocol + "_kept").i32();
         for (size_t o = 0; o < tested.size(); ++o)
           if (object < 0 || static_cast<int>(o) == object) {
             counts.tested += tested[o];

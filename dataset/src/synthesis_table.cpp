@@ -59,65 +59,6 @@ Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
   return table;
 }
 
-std::string synthesis_options_json(const SynthesisOptions& options) {
-  const char* solver = options.solver == RefinementSolver::kIpopt   ? "ipopt"
-                       : options.solver == RefinementSolver::kNlopt ? "nlopt"
-                                                                    : "explore-only";
-  nlohmann::json ipopt = {{"max_iterations", options.ipopt.max_iterations},
-                          {"tolerance", options.ipopt.tolerance},
-                          {"stagnation_tolerance", options.ipopt.stagnation_tolerance},
-                          {"stagnation_iterations", options.ipopt.stagnation_iterations},
-                          {"initial_barrier", options.ipopt.initial_barrier},
-                          {"string_options", options.ipopt.string_options},
-                          {"numeric_options", options.ipopt.numeric_options},
-                          {"integer_options", options.ipopt.integer_options}};
-  const EnergyWeights& w = options.weights;
-  nlohmann::json json = {{"solver", solver},
-                         {"nlopt_algorithm", options.nlopt.algorithm},
-                         {"nlopt_max_evaluations", options.nlopt.max_evaluations},
-                         {"ipopt", ipopt},
-                         {"candidates_per_finger", options.candidates_per_finger},
-                         {"contact_file", options.contact_file.string()},
-                         {"link_penetration", options.link_penetration},
-                         {"weights",
-                          {{"force_closure", w.force_closure},
-                           {"force_closure_rank", w.force_closure_rank},
-                           {"contact_distance", w.contact_distance},
-                           {"hand_penetration", w.hand_penetration},
-                           {"joint_limits", w.joint_limits},
-                           {"palm_orientation", w.palm_orientation},
-                           {"table", w.table},
-                           {"self_penetration", w.self_penetration},
-                           {"object_in_hand", w.object_in_hand}}},
-                         {"initializer",
-                          {{"back_off_min", options.initializer.back_off_min},
-                           {"back_off_max", options.initializer.back_off_max},
-                           {"jitter_degrees", options.initializer.jitter_degrees},
-                           {"joint_sigma", options.initializer.joint_sigma}}},
-                         {"explorer",
-                          {{"steps", options.explorer.steps},
-                           {"step_size", options.explorer.step_size},
-                           {"step_decay", options.explorer.step_decay},
-                           {"step_decay_interval", options.explorer.step_decay_interval},
-                           {"temperature", options.explorer.temperature},
-                           {"temperature_decay", options.explorer.temperature_decay},
-                           {"temperature_decay_interval", options.explorer.temperature_decay_interval},
-                           {"switch_probability", options.explorer.switch_probability},
-                           {"noise", options.explorer.noise}}},
-                         {"palm", nullptr},
-                         {"table", nullptr}};
-  if (options.palm)
-    json["palm"] = {
-        {"direction",
-         {options.palm->direction_W.x(), options.palm->direction_W.y(), options.palm->direction_W.z()}},
-        {"cone_degrees", options.palm->cone_degrees}};
-  if (options.table)
-    json["table"] = {
-        {"normal", {options.table->normal_W.x(), options.table->normal_W.y(), options.table->normal_W.z()}},
-        {"offset", options.table->offset}};
-  return json.dump();
-}
-
 SynthesisTarget load_synthesis_target(const std::string& source, const std::string& distance,
                                       std::uint64_t seed, const std::filesystem::path& grid_file) {
   ObjectOptions object_options;

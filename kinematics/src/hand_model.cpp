@@ -286,6 +286,7 @@ class HandModelBuilder {
       add_geometry(link, *visual->geometry, visual->origin, false);
     for (const auto& collision : urdf_link->collision_array)
       add_geometry(link, *collision->geometry, collision->origin, true);
+    if (urdf_link->inertial) link.inertial = convert_inertial(*urdf_link->inertial);
     const int index = model_.num_links();
     model_.links_[parent_index].children.push_back(index);
     model_.links_.push_back(std::move(link));
@@ -379,6 +380,20 @@ class HandModelBuilder {
     for (const auto& candidate : candidates)
       if (std::filesystem::is_regular_file(candidate)) return candidate;
     return candidates.empty() ? std::filesystem::path(filename) : candidates.front();
+  }
+
+  static std::optional<LinkInertial> convert_inertial(const urdf::Inertial& urdf_inertial) {
+    if (!(urdf_inertial.mass > 0.0 && std::isfinite(urdf_inertial.mass))) return std::nullopt;
+    LinkInertial inertial;
+    inertial.mass = urdf_inertial.mass;
+    const Eigen::Isometry3d X_LI = to_isometry(urdf_inertial.origin);
+    inertial.p_LCm = X_LI.translation();
+    Eigen::Matrix3d I_I;
+    I_I << urdf_inertial.ixx, urdf_inertial.ixy, urdf_inertial.ixz,  //
+        urdf_inertial.ixy, urdf_inertial.iyy, urdf_inertial.iyz,     //
+        urdf_inertial.ixz, urdf_inertial.iyz, urdf_inertial.izz;
+    inertial.I_L = X_LI.linear() * I_I * X_LI.linear().transpose();
+    return inertial;
   }
 
   void add_geometry(Link& link, const urdf::Geometry& geometry, const urdf::Pose& origin, bool is_collision) {

@@ -15,7 +15,6 @@
 #include <vector>
 
 #include <mujoco/mujoco.h>
-#include <tinyxml2.h>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
@@ -103,57 +102,18 @@ std::string body_name(const std::string& link) {
   return link;
 }
 
-struct UrdfInertial {
-  double mass = 0.0;
-  Eigen::Vector3d p_LCm = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d I_L = Eigen::Matrix3d::Zero();  // about the centre of mass, link axes
-};
-
-Eigen::Vector3d parse_triple(const char* text) {
-  Eigen::Vector3d v = Eigen::Vector3d::Zero();
-  if (text) std::sscanf(text, "%lf %lf %lf", &v.x(), &v.y(), &v.z());
-  return v;
-}
-
-// The HandModel keeps no masses: read each link's <inertial> from the URDF. Links without one get
-// their inertia from their collision geometry (MuJoCo's inertiafromgeom).
-std::map<std::string, UrdfInertial> read_urdf_inertials(const std::filesystem::path& urdf) {
-  std::map<std::string, UrdfInertial> inertials;
-  tinyxml2::XMLDocument document;
-  if (document.LoadFile(urdf.string().c_str()) != tinyxml2::XML_SUCCESS) return inertials;
-  const tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
-  if (!robot) return inertials;
-  for (const auto* link = robot->FirstChildElement("link"); link; link = link->NextSiblingElement("link")) {
-    const auto* inertial = link->FirstChildElement("inertial");
-    const char* name = link->Attribute("name");
-    if (!inertial || !name) continue;
-    UrdfInertial value;
-    if (const auto* mass = inertial->FirstChildElement("mass"))
-      value.mass = mass->DoubleAttribute("value", 0.0);
-    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-    if (const auto* origin = inertial->FirstChildElement("origin")) {
-      value.p_LCm = parse_triple(origin->Attribute("xyz"));
-      const Eigen::Vector3d rpy = parse_triple(origin->Attribute("rpy"));
-      R = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
-           Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-           Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
-              .toRotationMatrix();
-    }
-    Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
-    if (const auto* inertia = inertial->FirstChildElement("inertia")) {
-      I(0, 0) = inertia->DoubleAttribute("ixx", 0.0);
-      I(1, 1) = inertia->DoubleAttribute("iyy", 0.0);
-      I(2, 2) = inertia->DoubleAttribute("izz", 0.0);
-      I(0, 1) = I(1, 0) = inertia->DoubleAttribute("ixy", 0.0);
-      I(0, 2) = I(2, 0) = inertia->DoubleAttribute("ixz", 0.0);
-      I(1, 2) = I(2, 1) = inertia->DoubleAttribute("iyz", 0.0);
-    }
-    value.I_L = R * I * R.transpose();
-    // Some URDFs give zero or negative principal moments (ShadowHand's tip links): MuJoCo refuses those.
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(value.I_L);
+// Each link's URDF inertial, as MuJoCo accepts it: some URDFs give zero or negative principal moments
+// (ShadowHand's tip links), which MuJoCo refuses. Links without one get their inertia from their collision
+// geometry (MuJoCo's inertiafromgeom).
+std::map<std::string, LinkInertial> simulated_inertials(const HandModel& hand) {
+  std::map<std::string, LinkInertial> inertials;
+  for (const Link& link : hand.links()) {
+    if (!link.inertial) continue;
+    LinkInertial inertial = *link.inertial;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(inertial.I_L);
     const Eigen::Vector3d moments = eigen.eigenvalues().cwiseMax(1e-10);
-    value.I_L = eigen.eigenvectors() * moments.asDiagonal() * eigen.eigenvectors().transpose();
-    if (value.mass > 0.0 && std::isfinite(value.mass)) inertials[name] = value;
+    inertial.I_L = eigen.eigenvectors() * moments.asDiagonal() * eigen.eigenvectors().transpose();
+    inertials[link.name] = inertial;
   }
   return inertials;
 }
@@ -164,7 +124,7 @@ struct XmlInput {
   const Protocol* protocol;
   const SceneOptions* options;
   SimMassProperties mass;
-  std::map<std::string, UrdfInertial> inertials;
+  std::map<std::string, LinkInertial> inertials;
   std::vector<std::pair<std::string, std::string>> excluded;
   int palm_link = -1;  // welded too (rigid wrist), -1 when only the root is
 };
@@ -306,7 +266,7 @@ std::string generate_mjcf(const XmlInput& in) {
           << "\"";
     xml << ">\n";
     if (auto it = in.inertials.find(link.name); it != in.inertials.end()) {
-      const UrdfInertial& inertial = it->second;
+      const LinkInertial& inertial = it->second;
       const Eigen::Matrix3d& I = inertial.I_L;
       xml << "<inertial pos=\"" << vec(inertial.p_LCm) << "\" mass=\"" << num(inertial.mass)
           << "\" fullinertia=\"" << num(I(0, 0)) << " " << num(I(1, 1)) << " " << num(I(2, 2)) << " "
@@ -513,7 +473,7 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
   in.mass = compute_mass_properties(
       object.convex_pieces, protocol.density,
       protocol.object_mass > 0.0 ? std::optional<double>(protocol.object_mass) : object.mass_override);
-  in.inertials = read_urdf_inertials(hand.source_path());
+  in.inertials = simulated_inertials(hand);
 
   SimScene scene;
   scene.hand_ = &hand;

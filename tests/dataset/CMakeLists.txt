@@ -1,4 +1,5 @@
-dexsynth_add_test(test_dataset SOURCES test_dataset.cpp LIBS dexsynth::dataset)
+find_package(nlohmann_json CONFIG REQUIRED)
+dexsynth_add_test(test_dataset SOURCES test_dataset.cpp LIBS dexsynth::dataset nlohmann_json::nlohmann_json)
 
 # The command-line pipeline: kill -9 and resume, and the same bytes on 1 thread, 2 threads, 2 shards and
 # mpirun -np 2 (tests/dataset/test_pipeline.sh).

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
@@ -19,6 +20,7 @@
 #include "dexsynth/dataset/synthesis_table.h"
 #include "dexsynth/kinematics/hand_model.h"
 #include "dexsynth/sim/sim_object.h"
+#include "support/json_fields.h"
 #include "test_support.h"
 
 namespace dexsynth {
@@ -54,10 +56,10 @@ TEST(Table, EveryElementTypeSurvivesAWriteAndRead) {
   const Table read = read_table(folder / "t.h5");
   EXPECT_EQ(read.at("q").matrix(), Q);
   EXPECT_EQ(read.at("q").rank, 2);
-  EXPECT_EQ(read.at("group/ints").i32, (std::vector<std::int32_t>{1, -2, 3, 4, 5, -6}));
-  EXPECT_EQ(read.at("flags").u8, (std::vector<std::uint8_t>{1, 0, 1}));
-  EXPECT_EQ(read.at("seeds").u64[1], 18446744073709551615ull);
-  EXPECT_EQ(read.at("names").text, (std::vector<std::string>{"contactdb+apple", "", "ü"}));
+  EXPECT_EQ(read.at("group/ints").i32(), (std::vector<std::int32_t>{1, -2, 3, 4, 5, -6}));
+  EXPECT_EQ(read.at("flags").u8(), (std::vector<std::uint8_t>{1, 0, 1}));
+  EXPECT_EQ(read.at("seeds").u64()[1], 18446744073709551615ull);
+  EXPECT_EQ(read.at("names").text(), (std::vector<std::string>{"contactdb+apple", "", "ü"}));
   EXPECT_EQ(read.at("names").attributes.at("note"), "utf-8");
   EXPECT_EQ(read.string_attributes.at("joint_names").values, (std::vector<std::string>{"a", "b"}));
   EXPECT_FALSE(read.string_attributes.at("joint_names").scalar);
@@ -74,7 +76,9 @@ TEST(Table, RowsAndAppendKeepTheRowLayout) {
   Q << 1, 2, 3, 4, 5, 6;
   Array array = Array::from(Q);
   const Array picked = array.rows_at({2, 0});
-  EXPECT_EQ(picked.f64, (std::vector<double>{5, 6, 1, 2}));
+  EXPECT_EQ(picked.f64(), (std::vector<double>{5, 6, 1, 2}));
+  EXPECT_THROW(picked.i32(), InputError);  // a float64 column is not read as another type
+  EXPECT_THROW(Array(picked).append(Array::from(std::vector<std::int32_t>{1, 2})), InputError);
   array.append(picked);
   EXPECT_EQ(array.rows, 5);
   EXPECT_EQ(array.matrix()(4, 1), 2);
@@ -177,9 +181,9 @@ TEST(Build, ChunksReproduceOneDirectSynthesisAndResumeWithoutDuplicates) {
   EXPECT_EQ(report.grasps_written, 14);
   const Table dataset = read_table(folder / "grasps.h5");
   EXPECT_EQ(dataset.at("q").rows, 14);
-  EXPECT_EQ(dataset.at("objects/name").text,
+  EXPECT_EQ(dataset.at("objects/name").text(),
             (std::vector<std::string>{options.objects[0].name, options.objects[1].name}));
-  EXPECT_EQ(dataset.at("objects/num_grasps").i32, (std::vector<std::int32_t>{7, 7}));
+  EXPECT_EQ(dataset.at("objects/num_grasps").i32(), (std::vector<std::int32_t>{7, 7}));
 
   const HandModel hand = HandModel::from_urdf(options.hand_urdf);
   SynthesisOptions direct = options.synthesis;
@@ -190,17 +194,17 @@ TEST(Build, ChunksReproduceOneDirectSynthesisAndResumeWithoutDuplicates) {
   const Eigen::MatrixXd Q = dataset.at("q").matrix();
   for (int i = 0; i < 7; ++i) {
     EXPECT_EQ(Q.row(7 + i), result.grasps[i].q_full.transpose()) << "grasp " << i;
-    EXPECT_EQ(dataset.at("seed").u64[7 + i], result.grasps[i].seed);
+    EXPECT_EQ(dataset.at("seed").u64()[7 + i], result.grasps[i].seed);
   }
 
   // A lost chunk is made again, the others are kept, and the file is the same.
-  const std::vector<double> before = dataset.at("q").f64;
+  const std::vector<double> before = dataset.at("q").f64();
   fs::remove(chunk_path(folder, 1, options.objects[1].name, 1));
   fs::remove(folder / "grasps.h5");
   const BuildReport resumed = build_dataset(options, folder);
   EXPECT_EQ(resumed.chunks_present, 5);
   EXPECT_EQ(resumed.chunks_written, 1);
-  EXPECT_EQ(read_table(folder / "grasps.h5").at("q").f64, before);
+  EXPECT_EQ(read_table(folder / "grasps.h5").at("q").f64(), before);
 
   // Other settings in the same folder are refused, naming the field.
   options.seed = 12;
@@ -210,6 +214,51 @@ TEST(Build, ChunksReproduceOneDirectSynthesisAndResumeWithoutDuplicates) {
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("'seed'"), std::string::npos) << error.what();
   }
+}
+
+// Any synthesis option changed alone, every field of the options JSON in turn (so a field added later is
+// covered too), makes a resumed build refuse the folder, naming the field.
+TEST(Build, ResumeRefusesAnySynthesisOptionChangedAlone) {
+  const fs::path folder = scratch("build_settings");
+  BuildOptions options;
+  options.hand_urdf = testing::demo_hand_urdf();
+  options.objects = builtin_objects(1);
+  options.grasps_per_object = 1;
+  options.synthesis.explorer.steps = 5;
+  options.synthesis.palm = PalmConstraint{};
+  options.synthesis.table = TableConstraint{Eigen::Vector3d::UnitZ(), -0.5};
+  options.synthesis.ipopt.string_options["linear_solver"] = "mumps";
+  options.synthesis.ipopt.numeric_options["bound_push"] = 1e-3;
+  options.synthesis.ipopt.integer_options["max_soc"] = 2;
+  ASSERT_TRUE(build_dataset(options, folder).merged);
+  const nlohmann::json original = nlohmann::json::parse(synthesis_options_json(options.synthesis));
+  int refused = 0;
+  testing::for_each_changed_field(
+      original,
+      [&](const std::string& pointer, const nlohmann::json& changed) {
+        SCOPED_TRACE(pointer);
+        BuildOptions other = options;
+        other.synthesis = synthesis_options_from_json(changed.dump());
+        other.synthesis.threads = options.synthesis.threads;
+        const std::string field = "synthesis." + pointer.substr(1, pointer.find('/', 1) - 1);
+        try {
+          build_dataset(other, folder);
+          ADD_FAILURE() << "a build with " << pointer << " changed resumed the folder";
+        } catch (const InputError& error) {
+          EXPECT_NE(std::string(error.what()).find(field), std::string::npos) << error.what();
+          ++refused;
+        }
+      },
+      [](const nlohmann::json& json) {
+        try {
+          synthesis_options_from_json(json.dump());
+          return true;
+        } catch (const InputError&) {
+          return false;
+        }
+      },
+      {"ipopt", "nlopt", "explore-only", "gauss-newton", "limited-memory"});
+  EXPECT_EQ(refused, static_cast<int>(original.flatten().size()));
 }
 
 // Temporaries a killed process left ("<name>.tmp-<host>-<pid>-<n>") are removed when a run resumes; those of
@@ -258,8 +307,8 @@ TEST(Build, AnObjectThatFailsToLoadIsSkippedWithItsReason) {
   ASSERT_TRUE(report.merged);
   const Table dataset = read_table(folder / "out/grasps.h5");
   EXPECT_EQ(dataset.at("q").rows, 2);
-  EXPECT_EQ(dataset.at("objects/status").text[0].rfind("failed: ", 0), 0u);
-  EXPECT_EQ(dataset.at("objects/status").text[1], "ok");
+  EXPECT_EQ(dataset.at("objects/status").text()[0].rfind("failed: ", 0), 0u);
+  EXPECT_EQ(dataset.at("objects/status").text()[1], "ok");
   std::ifstream log(folder / "out/log.txt");
   const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("skipped"), std::string::npos);
@@ -294,18 +343,18 @@ TEST(Filter, KeepsWhatTheValidatorPassesWithItsResults) {
         expected_distance.push_back(results[i].final_distance);
       }
   }
-  const std::vector<std::int32_t>& source_row = kept.at("source_row").i32;
+  const std::vector<std::int32_t>& source_row = kept.at("source_row").i32();
   ASSERT_EQ(source_row.size(), expected_rows.size());
   for (size_t i = 0; i < expected_rows.size(); ++i) {
     EXPECT_EQ(source_row[i], expected_rows[i]);
-    EXPECT_EQ(kept.at("paper/final_distance").f64[i], expected_distance[i]);
+    EXPECT_EQ(kept.at("paper/final_distance").f64()[i], expected_distance[i]);
     EXPECT_EQ(kept.at("q").matrix().row(static_cast<Eigen::Index>(i)),
               input.at("q").matrix().row(expected_rows[i]));
   }
-  EXPECT_EQ(kept.at("objects/paper_tested").i32, (std::vector<std::int32_t>{6, 6}));
+  EXPECT_EQ(kept.at("objects/paper_tested").i32(), (std::vector<std::int32_t>{6, 6}));
   EXPECT_EQ(kept.at("object_pose_in_base").cols, 7);
   // The sphere of 20 cm radius is far bigger than the demo hand: none of its grasps may pass.
-  EXPECT_EQ(kept.at("objects/paper_kept").i32[1], 0);
+  EXPECT_EQ(kept.at("objects/paper_kept").i32()[1], 0);
 
   const DatasetStats stats = dataset_stats(kept);
   EXPECT_EQ(stats.total.protocols.at("paper").tested, 12);

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/random.h"
@@ -210,6 +211,39 @@ TEST(MujocoFk, VirtualJointsLoadAboveARootNamedWorld) {
   EXPECT_EQ(mj_model->njnt, model.num_full());
   EXPECT_GT(map.base_body, 0);
   for (int k = 0; k < model.num_full(); ++k) EXPECT_GE(map.dof_of_full[k], 0) << k;
+}
+
+TEST(MujocoFk, LinkInertialsMatchMujocosReadingOfTheUrdf) {
+  // MuJoCo reads <inertial> itself: the mass and centre of mass as given, the inertia diagonalised (its
+  // principal moments, which balanceinertia and boundinertia change only where the URDF's are not valid).
+  auto hands = testing::shared_hand_urdfs();
+  hands.emplace_back("demo", testing::demo_hand_urdf());
+  for (const auto& [label, urdf] : hands) {
+    SCOPED_TRACE(label);
+    const HandModel model = HandModel::from_urdf(urdf);
+    const testing::MjModelPtr mj_model = testing::load_mujoco_urdf(urdf);
+    const testing::MujocoCorrespondence map = testing::correspond(model, mj_model.get());
+    int compared = 0;
+    for (int i = 0; i < model.num_links(); ++i) {
+      const Link& link = model.link(i);
+      const int body = map.body_of_link[i];
+      if (!link.inertial || body <= 0) continue;
+      SCOPED_TRACE(link.name);
+      EXPECT_NEAR(link.inertial->mass, mj_model->body_mass[body], 1e-12);
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(link.inertial->p_LCm[k], mj_model->body_ipos[3 * body + k], 1e-9);
+      Eigen::Vector3d moments =
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(link.inertial->I_L).eigenvalues();
+      const bool valid = moments.minCoeff() > 1e-12 && moments[0] + moments[1] >= moments[2];
+      if (valid) {
+        Eigen::Vector3d mujoco(mj_model->body_inertia + 3 * body);
+        std::sort(mujoco.data(), mujoco.data() + 3);
+        EXPECT_LE((moments - mujoco).norm(), 1e-9 * std::max(1.0, mujoco.norm()));
+      }
+      ++compared;
+    }
+    EXPECT_GT(compared, 0);
+  }
 }
 
 TEST(MujocoFk, LoaderRefusesAMissingFile) {

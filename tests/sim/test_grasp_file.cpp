@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "dexsynth/core/error.h"
-#include "dexsynth/sim/grasp_file.h"
+#include "dexsynth/io/grasp_file.h"
 #include "dexsynth/sim/results_file.h"
 #include "sim_fixtures.h"
 #include "test_support.h"

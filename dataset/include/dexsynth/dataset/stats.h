@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "dexsynth/sim/hdf5_table.h"
+#include "dexsynth/io/hdf5_table.h"
 
 namespace dexsynth {
 

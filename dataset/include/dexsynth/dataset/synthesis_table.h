@@ -8,7 +8,8 @@
 
 #include "dexsynth/energies/object_model_field.h"
 #include "dexsynth/geometry/object_model.h"
-#include "dexsynth/sim/hdf5_table.h"
+#include "dexsynth/io/hdf5_table.h"
+#include "dexsynth/solver/options_json.h"
 #include "dexsynth/solver/synthesis.h"
 
 namespace dexsynth {
@@ -18,10 +19,6 @@ namespace dexsynth {
 /// solver_final_energy, solver_iterations, solver_converged, solver_status, contacts
 /// (n x fingers, candidate index). Root attributes: joint_names, hand, term_names.
 Table synthesis_table(const HandModel& hand, const SynthesisResult& result);
-
-/// The options that decide the grasps (every weight, the explorer, initialiser, solver and constraints;
-/// not the thread count or num_grasps), as a JSON object text.
-std::string synthesis_options_json(const SynthesisOptions& options);
 
 /// An object loaded for synthesis: the model, its distance field and 4096 surface samples.
 struct SynthesisTarget {

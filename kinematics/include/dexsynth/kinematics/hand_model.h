@@ -11,6 +11,7 @@
 
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,13 @@ struct LinkGeometry {
   Eigen::Isometry3d X_LG = Eigen::Isometry3d::Identity();  ///< shape frame G in the link frame L
 };
 
+/// A link's mass properties as its URDF <inertial> gives them.
+struct LinkInertial {
+  double mass = 0.0;
+  Eigen::Vector3d p_LCm = Eigen::Vector3d::Zero();  ///< centre of mass in the link frame
+  Eigen::Matrix3d I_L = Eigen::Matrix3d::Zero();    ///< inertia about the centre of mass, link axes
+};
+
 struct Link {
   std::string name;
   int parent = -1;  ///< index of the parent link; -1 only for the first virtual link (its parent is world)
@@ -56,6 +64,8 @@ struct Link {
   std::vector<int> children;
   std::vector<LinkGeometry> visuals;
   std::vector<LinkGeometry> collisions;
+  /// From the URDF; absent when it has none or its mass is not positive and finite (and for virtual links).
+  std::optional<LinkInertial> inertial;
   bool is_virtual = false;  ///< inserted by dexsynth: the virtual root chain and the fingertip links
 
   bool has_geometry() const { return !visuals.empty() || !collisions.empty(); }

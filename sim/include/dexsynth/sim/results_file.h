@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "dexsynth/sim/grasp_file.h"
-#include "dexsynth/sim/hdf5_table.h"
+#include "dexsynth/io/grasp_file.h"
+#include "dexsynth/io/hdf5_table.h"
 #include "dexsynth/sim/validator.h"
 
 namespace dexsynth {

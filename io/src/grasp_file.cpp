@@ -1,4 +1,4 @@
-#include "dexsynth/sim/grasp_file.h"
+#include "dexsynth/io/grasp_file.h"
 
 #include <algorithm>
 #include <optional>

@@ -1,17 +1,18 @@
-#include "dexsynth/sim/hdf5_table.h"
+#include "dexsynth/io/hdf5_table.h"
 
 #include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <system_error>
+#include <type_traits>
 
 #include <fcntl.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include "dexsynth/core/error.h"
-#include "dexsynth/sim/grasp_file.h"
+#include "dexsynth/io/grasp_file.h"
 #include "hdf5_detail.h"
 
 namespace dexsynth {
@@ -23,16 +24,18 @@ using RowMatrixXi = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 template <typename T>
 std::vector<T> pick(const std::vector<T>& values, Eigen::Index cols, const std::vector<Eigen::Index>& rows) {
   std::vector<T> out;
-  if (values.empty()) return out;  // the storage of another element type
   out.reserve(rows.size() * cols);
   for (Eigen::Index row : rows)
     for (Eigen::Index c = 0; c < cols; ++c) out.push_back(values[row * cols + c]);
   return out;
 }
 
+// Reads `count` elements of the dataset into a column of T through the memory type `memory`.
 template <typename T>
-void extend(std::vector<T>& values, const std::vector<T>& more) {
-  values.insert(values.end(), more.begin(), more.end());
+std::vector<T> read_column(hid_t dataset, hid_t memory, size_t count, const std::string& what) {
+  std::vector<T> values(count);
+  if (count > 0) check(H5Dread(dataset, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), what);
+  return values;
 }
 
 Array read_array(hid_t file, const std::string& name, const std::string& where) {
@@ -52,43 +55,32 @@ Array read_array(hid_t file, const std::string& name, const std::string& where) 
   const size_t count = static_cast<size_t>(array.rows * array.cols);
   const H5T_class_t type_class = H5Tget_class(type);
   const size_t size = H5Tget_size(type);
-  auto read = [&](hid_t memory, void* buffer) {
-    if (count > 0)
-      check(H5Dread(dataset, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer), where + ": " + name);
-  };
+  const std::string what = where + ": " + name;
   if (type_class == H5T_FLOAT) {
-    array.type = Array::Type::kFloat64;
-    array.f64.resize(count);
-    read(H5T_NATIVE_DOUBLE, array.f64.data());
+    array.values = read_column<double>(dataset, H5T_NATIVE_DOUBLE, count, what);
   } else if (type_class == H5T_INTEGER && size == 1 && H5Tget_sign(type) == H5T_SGN_NONE) {
-    array.type = Array::Type::kUInt8;
-    array.u8.resize(count);
-    read(H5T_NATIVE_UINT8, array.u8.data());
+    array.values = read_column<std::uint8_t>(dataset, H5T_NATIVE_UINT8, count, what);
   } else if (type_class == H5T_INTEGER && size == 8 && H5Tget_sign(type) == H5T_SGN_NONE) {
-    array.type = Array::Type::kUInt64;
-    array.u64.resize(count);
-    read(H5T_NATIVE_UINT64, array.u64.data());
+    array.values = read_column<std::uint64_t>(dataset, H5T_NATIVE_UINT64, count, what);
   } else if (type_class == H5T_INTEGER && size <= 4) {
-    array.type = Array::Type::kInt32;
-    array.i32.resize(count);
-    read(H5T_NATIVE_INT32, array.i32.data());
+    array.values = read_column<std::int32_t>(dataset, H5T_NATIVE_INT32, count, what);
   } else if (type_class == H5T_STRING) {
-    array.type = Array::Type::kString;
+    std::vector<std::string> text;
     if (H5Tis_variable_str(type) > 0) {
       Handle memory(vlen_utf8(), H5Tclose);
-      std::vector<char*> buffer(count, nullptr);
-      read(memory, buffer.data());
-      for (char* s : buffer) array.text.emplace_back(s ? s : "");
+      std::vector<char*> buffer = read_column<char*>(dataset, memory, count, what);
+      for (char* s : buffer) text.emplace_back(s ? s : "");
       if (count > 0) H5Dvlen_reclaim(memory, space, H5P_DEFAULT, buffer.data());
     } else {
       std::vector<char> buffer(size * count + 1, '\0');
-      read(type, buffer.data());
+      if (count > 0) check(H5Dread(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), what);
       for (size_t i = 0; i < count; ++i) {
         std::string s(buffer.data() + i * size, size);
         s.erase(s.find_last_not_of(std::string("\0 ", 2)) + 1);
-        array.text.push_back(s);
+        text.push_back(s);
       }
     }
+    array.values = std::move(text);
   } else {
     throw InputError(where + ": dataset '" + name + "' has an element type tables do not hold (float, " +
                      "int up to 32 bits, uint8, uint64, string)");
@@ -143,61 +135,39 @@ Array Array::from(const Eigen::MatrixXd& matrix) {
   array.rows = matrix.rows();
   array.cols = matrix.cols();
   const RowMatrixXd rows = matrix;
-  array.f64.assign(rows.data(), rows.data() + rows.size());
+  array.values = std::vector<double>(rows.data(), rows.data() + rows.size());
   return array;
 }
 
 Array Array::from(const Eigen::MatrixXi& matrix) {
   Array array;
-  array.type = Type::kInt32;
   array.rank = 2;
   array.rows = matrix.rows();
   array.cols = matrix.cols();
   const RowMatrixXi rows = matrix;
-  array.i32.assign(rows.data(), rows.data() + rows.size());
+  array.values = std::vector<std::int32_t>(rows.data(), rows.data() + rows.size());
   return array;
 }
 
-Array Array::from(std::vector<double> values) {
+namespace {
+
+template <typename T>
+Array column_array(std::vector<T> values) {
   Array array;
   array.rows = static_cast<Eigen::Index>(values.size());
-  array.f64 = std::move(values);
+  array.values = std::move(values);
   return array;
 }
 
-Array Array::from(std::vector<std::int32_t> values) {
-  Array array;
-  array.type = Type::kInt32;
-  array.rows = static_cast<Eigen::Index>(values.size());
-  array.i32 = std::move(values);
-  return array;
-}
+}  // namespace
 
-Array Array::from(std::vector<std::uint64_t> values) {
-  Array array;
-  array.type = Type::kUInt64;
-  array.rows = static_cast<Eigen::Index>(values.size());
-  array.u64 = std::move(values);
-  return array;
-}
+Array Array::from(std::vector<double> values) { return column_array(std::move(values)); }
+Array Array::from(std::vector<std::int32_t> values) { return column_array(std::move(values)); }
+Array Array::from(std::vector<std::uint64_t> values) { return column_array(std::move(values)); }
+Array Array::from(std::vector<std::string> values) { return column_array(std::move(values)); }
+Array Array::bools(std::vector<std::uint8_t> values) { return column_array(std::move(values)); }
 
-Array Array::from(std::vector<std::string> values) {
-  Array array;
-  array.type = Type::kString;
-  array.rows = static_cast<Eigen::Index>(values.size());
-  array.text = std::move(values);
-  return array;
-}
-
-Array Array::bools(std::vector<std::uint8_t> values) {
-  Array array;
-  array.type = Type::kUInt8;
-  array.rows = static_cast<Eigen::Index>(values.size());
-  array.u8 = std::move(values);
-  return array;
-}
-
-std::string Array::type_name() const {
+std::string Array::type_name(Type type) {
   switch (type) {
     case Type::kFloat64:
       return "float64";
@@ -213,28 +183,23 @@ std::string Array::type_name() const {
   return "?";
 }
 
+void Array::throw_type_mismatch(Type wanted) const {
+  throw InputError("an array of " + type_name() + " read as " + type_name(wanted));
+}
+
 Eigen::MatrixXd Array::matrix() const {
+  require_input(type() != Type::kString, "a string array has no numeric matrix");
   Eigen::MatrixXd out(rows, cols);
-  for (Eigen::Index r = 0; r < rows; ++r)
-    for (Eigen::Index c = 0; c < cols; ++c) {
-      const size_t i = static_cast<size_t>(r * cols + c);
-      switch (type) {
-        case Type::kFloat64:
-          out(r, c) = f64[i];
-          break;
-        case Type::kInt32:
-          out(r, c) = i32[i];
-          break;
-        case Type::kUInt8:
-          out(r, c) = u8[i];
-          break;
-        case Type::kUInt64:
-          out(r, c) = static_cast<double>(u64[i]);
-          break;
-        case Type::kString:
-          throw InputError("a string array has no numeric matrix");
-      }
-    }
+  std::visit(
+      [&](const auto& column) {
+        using Element = typename std::decay_t<decltype(column)>::value_type;
+        if constexpr (std::is_arithmetic_v<Element>) {
+          for (Eigen::Index r = 0; r < rows; ++r)
+            for (Eigen::Index c = 0; c < cols; ++c)
+              out(r, c) = static_cast<double>(column[static_cast<size_t>(r * cols + c)]);
+        }
+      },
+      values);
   return out;
 }
 
@@ -244,25 +209,22 @@ Array Array::rows_at(const std::vector<Eigen::Index>& indices) const {
     require_input(row >= 0 && row < rows,
                   "row " + std::to_string(row) + " of an array of " + std::to_string(rows) + " rows");
   out.rows = static_cast<Eigen::Index>(indices.size());
-  out.f64 = pick(f64, cols, indices);
-  out.i32 = pick(i32, cols, indices);
-  out.u8 = pick(u8, cols, indices);
-  out.u64 = pick(u64, cols, indices);
-  out.text = pick(text, cols, indices);
+  std::visit([&](const auto& column) { out.values = pick(column, cols, indices); }, values);
   return out;
 }
 
 void Array::append(const Array& other, const std::string& name) {
-  require_input(type == other.type && rank == other.rank && (cols == other.cols || other.rows == 0),
+  require_input(type() == other.type() && rank == other.rank && (cols == other.cols || other.rows == 0),
                 "array '" + name + "': cannot append " + other.type_name() + " rank " +
                     std::to_string(other.rank) + " x " + std::to_string(other.cols) + " to " + type_name() +
                     " rank " + std::to_string(rank) + " x " + std::to_string(cols));
   rows += other.rows;
-  extend(f64, other.f64);
-  extend(i32, other.i32);
-  extend(u8, other.u8);
-  extend(u64, other.u64);
-  extend(text, other.text);
+  std::visit(
+      [&](auto& column) {
+        const auto& more = std::get<std::decay_t<decltype(column)>>(other.values);
+        column.insert(column.end(), more.begin(), more.end());
+      },
+      values);
 }
 
 const Array& Table::at(const std::string& name, const std::string& where) const {
@@ -365,32 +327,22 @@ void write_table(const std::filesystem::path& path, const Table& table) {
     Hdf5Writer writer(temporary);
     for (const auto& [name, array] : table.arrays) {
       if (array.rank == 2) {
-        if (array.type == Array::Type::kFloat64)
-          writer.write(
-              name, Eigen::MatrixXd(Eigen::Map<const RowMatrixXd>(array.f64.data(), array.rows, array.cols)));
-        else if (array.type == Array::Type::kInt32)
-          writer.write(
-              name, Eigen::MatrixXi(Eigen::Map<const RowMatrixXi>(array.i32.data(), array.rows, array.cols)));
+        if (array.type() == Array::Type::kFloat64)
+          writer.write(name, Eigen::MatrixXd(array.matrix()));
+        else if (array.type() == Array::Type::kInt32)
+          writer.write(name, Eigen::MatrixXi(
+                                 Eigen::Map<const RowMatrixXi>(array.i32().data(), array.rows, array.cols)));
         else
           throw InputError("array '" + name + "': rank 2 " + array.type_name() + " is not written by tables");
       } else {
-        switch (array.type) {
-          case Array::Type::kFloat64:
-            writer.write(name, array.f64);
-            break;
-          case Array::Type::kInt32:
-            writer.write(name, array.i32);
-            break;
-          case Array::Type::kUInt8:
-            writer.write_bool(name, array.u8);
-            break;
-          case Array::Type::kUInt64:
-            writer.write(name, array.u64);
-            break;
-          case Array::Type::kString:
-            writer.write(name, array.text);
-            break;
-        }
+        std::visit(
+            [&](const auto& column) {
+              if constexpr (std::is_same_v<std::decay_t<decltype(column)>, std::vector<std::uint8_t>>)
+                writer.write_bool(name, column);
+              else
+                writer.write(name, column);
+            },
+            array.values);
       }
       for (const auto& [key, value] : array.attributes) writer.dataset_attribute(name, key, value);
     }

@@ -46,11 +46,11 @@ class Hdf5Writer {
   Hdf5Writer(const Hdf5Writer&) = delete;
   Hdf5Writer& operator=(const Hdf5Writer&) = delete;
 
-  void write(const std::string& name, const Eigen::MatrixXd& matrix);            ///< float64, rows x cols
-  void write(const std::string& name, const std::vector<double>& values);        ///< float64, n
-  void write(const std::string& name, const std::vector<std::int32_t>& values);  ///< int32, n
+  void write(const std::string& name, const Eigen::MatrixXd& matrix);             ///< float64, rows x cols
+  void write(const std::string& name, const std::vector<double>& values);         ///< float64, n
+  void write(const std::string& name, const std::vector<std::int32_t>& values);   ///< int32, n
   void write(const std::string& name, const std::vector<std::uint64_t>& values);  ///< uint64, n
-  void write(const std::string& name, const Eigen::MatrixXi& matrix);            ///< int32, rows x cols
+  void write(const std::string& name, const Eigen::MatrixXi& matrix);             ///< int32, rows x cols
   void write_bool(const std::string& name, const std::vector<std::uint8_t>& values);  ///< uint8 0/1, n
   void write(const std::string& name, const std::vector<std::string>& values);  ///< vlen UTF-8 strings, n
   /// Root-group attributes.

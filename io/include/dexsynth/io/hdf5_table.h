@@ -8,6 +8,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <Eigen/Core>
@@ -16,15 +17,14 @@ namespace dexsynth {
 
 /// One dataset: rank 1 (rows) or rank 2 (rows x cols), row-major, of one element type.
 struct Array {
+  /// The element types, in the order of Column's alternatives.
   enum class Type { kFloat64, kInt32, kUInt8, kUInt64, kString };
-  Type type = Type::kFloat64;
+  using Column = std::variant<std::vector<double>, std::vector<std::int32_t>, std::vector<std::uint8_t>,
+                              std::vector<std::uint64_t>, std::vector<std::string>>;
+
+  Column values;  ///< rows x cols elements, row-major
   int rank = 1;
   Eigen::Index rows = 0, cols = 1;
-  std::vector<double> f64;
-  std::vector<std::int32_t> i32;
-  std::vector<std::uint8_t> u8;
-  std::vector<std::uint64_t> u64;
-  std::vector<std::string> text;
   std::map<std::string, std::string> attributes;  ///< string attributes of the dataset
 
   static Array from(const Eigen::MatrixXd& matrix);  ///< float64, rank 2
@@ -35,13 +35,30 @@ struct Array {
   static Array from(std::vector<std::string> values);
   static Array bools(std::vector<std::uint8_t> values);
 
+  Type type() const { return static_cast<Type>(values.index()); }
+  /// The elements as their own type; each throws InputError naming both types when the array holds another.
+  const std::vector<double>& f64() const { return column<double>(); }
+  const std::vector<std::int32_t>& i32() const { return column<std::int32_t>(); }
+  const std::vector<std::uint8_t>& u8() const { return column<std::uint8_t>(); }
+  const std::vector<std::uint64_t>& u64() const { return column<std::uint64_t>(); }
+  const std::vector<std::string>& text() const { return column<std::string>(); }
+
   /// Numeric arrays as a rows x cols matrix of doubles; throws InputError for strings.
   Eigen::MatrixXd matrix() const;
   /// A new array of the given rows, in that order.
   Array rows_at(const std::vector<Eigen::Index>& indices) const;
   /// Appends the rows of `other`; throws InputError unless type, rank and cols agree.
   void append(const Array& other, const std::string& name = "");
-  std::string type_name() const;
+  std::string type_name() const { return type_name(type()); }
+  static std::string type_name(Type type);
+
+ private:
+  template <typename T>
+  const std::vector<T>& column() const {
+    if (const auto* found = std::get_if<std::vector<T>>(&values)) return *found;
+    throw_type_mismatch(static_cast<Type>(Column(std::vector<T>()).index()));
+  }
+  [[noreturn]] void throw_type_mismatch(Type wanted) const;
 };
 
 struct StringAttribute {
