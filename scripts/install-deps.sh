@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages dexsynth needs. Idempotent; run as root (or with sudo) on Debian 12.
-# Usage: scripts/install-deps.sh [--optional]   (--optional adds plotting and PyTorch for
+# Usage: scripts/install-deps.sh [--optional|--tests]   (--tests adds PyTorch, which the tests use to read
+# `dataset export --format dro` back; --optional adds plotting and PyTorch for
 # `dataset export --format dro`; OSMesa + libpng and Open MPI are installed because `dexsynth render` and
 # `dataset build` under mpirun are built by default when they are found)
 set -euo pipefail
@@ -17,9 +18,12 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopenmpi-dev openmpi-bin
 )
-if [[ "${1:-}" == "--optional" ]]; then
-  packages+=(python3-matplotlib python3-torch)
-fi
+case "${1:-}" in
+  --optional) packages+=(python3-matplotlib python3-torch) ;;
+  --tests) packages+=(python3-torch) ;;  # the D(R,O) export test reads the file back with torch
+  "") ;;
+  *) echo "install-deps: unknown option '$1' (expected --optional or --tests)" >&2; exit 2 ;;
+esac
 
 missing=()
 for package in "${packages[@]}"; do

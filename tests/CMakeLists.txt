@@ -13,7 +13,9 @@ function(dexsynth_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE dexsynth_test_support ${ARG_LIBS})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # Listed when ctest runs (PRE_TEST), in its environment: tests over the shared assets (DEXSYNTH_ASSETS) are
+  # then never lost to a build made without it.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
 endfunction()
 
 add_subdirectory(geometry)

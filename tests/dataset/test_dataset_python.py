@@ -104,6 +104,9 @@ def main(dexsynth, hand, work):
                 check(np.allclose(q0.numpy(), f["q"][0].astype(np.float32)), "dro q")
                 check(object_name == f["objects/name"].asstr()[f["object_index"][0]], "dro object name")
         print("test_dataset_python: D(R,O) export checked with torch", torch.__version__)
+    elif os.environ.get("CI") == "true":
+        failures.append("PyTorch is not installed (python3-torch, scripts/install-deps.sh --tests): in CI the "
+                        "D(R,O) export must be tested, not skipped")
     else:
         print("test_dataset_python: PyTorch not installed, D(R,O) export not tested")
     if failures:

@@ -23,6 +23,8 @@ if [[ "$with_mpi" == ON || "$with_mpi" == 1 || "$with_mpi" == TRUE ]]; then
     mpirun --oversubscribe -np 2 "$dexsynth" dataset build "${common[@]}" --threads 1 --out "$work/mpi" > /dev/null
   cmp "$work/t1/grasps.h5" "$work/mpi/grasps.h5" || fail "mpirun -np 2 and 1 process differ"
   echo "test_pipeline: mpirun -np 2 gives the same bytes"
+elif [[ "${CI:-}" == true ]]; then
+  fail "built without MPI (DEXSYNTH_WITH_MPI=$with_mpi): in CI the mpirun identity must be tested, not skipped"
 else
   echo "test_pipeline: built without MPI, mpirun identity not tested"
 fi
