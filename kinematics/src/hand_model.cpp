@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -172,6 +173,7 @@ class HandModelBuilder {
   }
 
  private:
+  std::map<std::string, Eigen::Vector3d> inertial_rpy_;  // link name -> its <inertial><origin rpy>
   static constexpr int kLastVirtualLink = 4;  // virtual_pitch_link; the yaw joint carries the URDF root
 
   std::string where(const std::string& element) const { return "URDF '" + file_ + "', " + element; }
@@ -210,6 +212,18 @@ class HandModelBuilder {
       }
       parent_of[joint.child] = joint.parent;
       joints.push_back(joint);
+    }
+    // The inertial frames' rpy as written: urdfdom keeps only a quaternion, whose matrix differs from the
+    // rpy product in the last bits, and MuJoCo's simulation amplifies those.
+    for (const tinyxml2::XMLElement* element = robot->FirstChildElement("link"); element != nullptr;
+         element = element->NextSiblingElement("link")) {
+      const tinyxml2::XMLElement* inertial = element->FirstChildElement("inertial");
+      const tinyxml2::XMLElement* origin = inertial ? inertial->FirstChildElement("origin") : nullptr;
+      const char* rpy = origin ? origin->Attribute("rpy") : nullptr;
+      Eigen::Vector3d values = Eigen::Vector3d::Zero();
+      if (rpy && element->Attribute("name") &&
+          std::sscanf(rpy, "%lf %lf %lf", &values.x(), &values.y(), &values.z()) == 3)
+        inertial_rpy_[element->Attribute("name")] = values;
     }
     for (const auto& [child, parent] : parent_of) {
       std::set<std::string> seen{child};
@@ -286,7 +300,11 @@ class HandModelBuilder {
       add_geometry(link, *visual->geometry, visual->origin, false);
     for (const auto& collision : urdf_link->collision_array)
       add_geometry(link, *collision->geometry, collision->origin, true);
-    if (urdf_link->inertial) link.inertial = convert_inertial(*urdf_link->inertial);
+    if (urdf_link->inertial) {
+      const auto rpy = inertial_rpy_.find(link_name);  // (Eigen's default vector is not zero)
+      link.inertial = convert_inertial(*urdf_link->inertial,
+                                       rpy == inertial_rpy_.end() ? Eigen::Vector3d::Zero() : rpy->second);
+    }
     const int index = model_.num_links();
     model_.links_[parent_index].children.push_back(index);
     model_.links_.push_back(std::move(link));
@@ -382,17 +400,24 @@ class HandModelBuilder {
     return candidates.empty() ? std::filesystem::path(filename) : candidates.front();
   }
 
-  static std::optional<LinkInertial> convert_inertial(const urdf::Inertial& urdf_inertial) {
+  // The inertia about the centre of mass, rotated into the link axes by the URDF's rpy (fixed axes X, Y,
+  // Z: R = Rz Ry Rx).
+  static std::optional<LinkInertial> convert_inertial(const urdf::Inertial& urdf_inertial,
+                                                      const Eigen::Vector3d& rpy) {
     if (!(urdf_inertial.mass > 0.0 && std::isfinite(urdf_inertial.mass))) return std::nullopt;
     LinkInertial inertial;
     inertial.mass = urdf_inertial.mass;
-    const Eigen::Isometry3d X_LI = to_isometry(urdf_inertial.origin);
-    inertial.p_LCm = X_LI.translation();
+    const urdf::Vector3& p = urdf_inertial.origin.position;
+    inertial.p_LCm = Eigen::Vector3d(p.x, p.y, p.z);
+    const Eigen::Matrix3d R_LI = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+                                  Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                                  Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+                                     .toRotationMatrix();
     Eigen::Matrix3d I_I;
     I_I << urdf_inertial.ixx, urdf_inertial.ixy, urdf_inertial.ixz,  //
         urdf_inertial.ixy, urdf_inertial.iyy, urdf_inertial.iyz,     //
         urdf_inertial.ixz, urdf_inertial.iyz, urdf_inertial.izz;
-    inertial.I_L = X_LI.linear() * I_I * X_LI.linear().transpose();
+    inertial.I_L = R_LI * I_I * R_LI.transpose();
     return inertial;
   }
 

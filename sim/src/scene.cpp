@@ -180,189 +180,223 @@ void write_geom(std::ostringstream& xml, const LinkGeometry& geometry, const std
   }
 }
 
-std::string generate_mjcf(const XmlInput& in) {
-  const HandModel& hand = *in.hand;
-  const Protocol& p = *in.protocol;
-  const bool weld = p.base_hold == BaseHold::kWeld;
-  // Predefined pairs carry their own contact parameters (MuJoCo 2.2.2's compiler gives unset ones its
-  // defaults, not the geoms' mix): equal for hand and object, they are what mixing the geoms' gives.
-  const bool predefined_pairs = in.options->predefined_contact_pairs && !p.hand_self_collision &&
-                                p.hand_solref == p.object_solref && p.hand_solimp == p.object_solimp;
-  std::ostringstream xml;
-  xml << "<mujoco model=\"dexsynth_" << xml_escape(hand.name()) << "\">\n";
-  // Radians (MJCF defaults to degrees); inertia from geometry only for links the URDF gives none;
-  // balanceinertia for URDF inertias that break the triangle inequality (Allegro).
-  xml << "<compiler angle=\"radian\" inertiafromgeom=\"auto\" balanceinertia=\"true\" boundmass=\"1e-5\" "
-         "boundinertia=\"1e-11\"/>\n";
-  xml << "<option timestep=\"" << num(p.timestep) << "\" gravity=\"" << list(p.gravity) << "\" integrator=\""
-      << p.integrator << "\" cone=\"" << p.cone << "\" impratio=\"" << num(p.impratio)
-      << "\" noslip_iterations=\"" << p.noslip_iterations << "\" iterations=\"" << p.solver_iterations
-      << "\" tolerance=\"" << num(p.tolerance) << "\""
-      << (predefined_pairs ? " collision=\"predefined\"" : "") << "/>\n";
-  // Buffers: njmax sets the (dense) solver stack; overflowing either is recorded as a failed grasp.
-  xml << "<size nconmax=\"200\" njmax=\"600\"/>\n";
-  const std::string friction =
-      num(p.friction) + " " + num(p.torsional_friction) + " " + num(p.rolling_friction);
-  const std::string contact_bits =
-      p.hand_self_collision ? " contype=\"1\" conaffinity=\"1\"" : " contype=\"1\" conaffinity=\"2\"";
-  std::string hand_geom = contact_bits + " condim=\"" + std::to_string(p.condim) + "\" friction=\"" +
-                          friction + "\" solref=\"" + list(p.hand_solref) + "\" solimp=\"" +
-                          list(p.hand_solimp) + "\"";
-  std::string object_geom = std::string(p.hand_self_collision ? " contype=\"1\" conaffinity=\"1\""
-                                                              : " contype=\"2\" conaffinity=\"1\"") +
-                            " condim=\"" + std::to_string(p.condim) + "\" friction=\"" + friction +
-                            "\" solref=\"" + list(p.object_solref) + "\" solimp=\"" + list(p.object_solimp) +
-                            "\"";
-  if (in.options->for_rendering) {
-    hand_geom += " rgba=\"0.72 0.74 0.8 1\"";
-    object_geom += " rgba=\"0.95 0.55 0.2 1\"";
-    xml << "<visual><global offwidth=\"" << in.options->offscreen_width << "\" offheight=\""
-        << in.options->offscreen_height << "\"/><quality shadowsize=\"2048\" offsamples=\"4\"/>"
-        << "<headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.5 0.5 0.5\"/></visual>\n";
+// The scene's MJCF text, one section per method, in MJCF order (generate_mjcf).
+class MjcfWriter {
+ public:
+  explicit MjcfWriter(const XmlInput& in)
+      : in_(in),
+        hand_(*in.hand),
+        p_(*in.protocol),
+        weld_(p_.base_hold == BaseHold::kWeld),
+        weld_palm_(weld_ && in.palm_link >= 0),
+        // Predefined pairs carry their own contact parameters (MuJoCo 2.2.2's compiler gives unset ones its
+        // defaults, not the geoms' mix): equal for hand and object, they are what mixing the geoms' gives.
+        predefined_pairs_(in.options->predefined_contact_pairs && !p_.hand_self_collision &&
+                          p_.hand_solref == p_.object_solref && p_.hand_solimp == p_.object_solimp) {}
+
+  std::string text() {
+    xml_ << "<mujoco model=\"dexsynth_" << xml_escape(hand_.name()) << "\">\n";
+    write_options();
+    write_assets();
+    xml_ << "<worldbody>\n";
+    if (in_.options->for_rendering)
+      xml_ << "<light directional=\"true\" pos=\"0 0 1\" dir=\"-0.3 -0.3 -1\" diffuse=\"0.6 0.6 0.6\" "
+              "castshadow=\"false\"/>\n";
+    if (weld_) xml_ << "<body name=\"" << kHandTarget << "\" mocap=\"true\"/>\n";
+    if (weld_palm_) xml_ << "<body name=\"" << kPalmTarget << "\" mocap=\"true\"/>\n";
+    write_body(hand_.base_link());
+    write_object();
+    xml_ << "</worldbody>\n";
+    write_contacts();
+    write_welds();
+    write_actuators();
+    xml_ << "</mujoco>\n";
+    return xml_.str();
+  }
+
+ private:
+  // Compiler, options, sizes, the contact attributes of hand and object geoms, and the rendering settings.
+  void write_options() {
+    // Radians (MJCF defaults to degrees); inertia from geometry only for links the URDF gives none;
+    // balanceinertia for URDF inertias that break the triangle inequality (Allegro).
+    xml_ << "<compiler angle=\"radian\" inertiafromgeom=\"auto\" balanceinertia=\"true\" boundmass=\"1e-5\" "
+            "boundinertia=\"1e-11\"/>\n";
+    xml_ << "<option timestep=\"" << num(p_.timestep) << "\" gravity=\"" << list(p_.gravity)
+         << "\" integrator=\"" << p_.integrator << "\" cone=\"" << p_.cone << "\" impratio=\""
+         << num(p_.impratio) << "\" noslip_iterations=\"" << p_.noslip_iterations << "\" iterations=\""
+         << p_.solver_iterations << "\" tolerance=\"" << num(p_.tolerance) << "\""
+         << (predefined_pairs_ ? " collision=\"predefined\"" : "") << "/>\n";
+    // Buffers: njmax sets the (dense) solver stack; overflowing either is recorded as a failed grasp.
+    xml_ << "<size nconmax=\"200\" njmax=\"600\"/>\n";
+    const std::string friction =
+        num(p_.friction) + " " + num(p_.torsional_friction) + " " + num(p_.rolling_friction);
+    const std::string contact_bits =
+        p_.hand_self_collision ? " contype=\"1\" conaffinity=\"1\"" : " contype=\"1\" conaffinity=\"2\"";
+    hand_geom_ = contact_bits + " condim=\"" + std::to_string(p_.condim) + "\" friction=\"" + friction +
+                 "\" solref=\"" + list(p_.hand_solref) + "\" solimp=\"" + list(p_.hand_solimp) + "\"";
+    object_geom_ = std::string(p_.hand_self_collision ? " contype=\"1\" conaffinity=\"1\""
+                                                      : " contype=\"2\" conaffinity=\"1\"") +
+                   " condim=\"" + std::to_string(p_.condim) + "\" friction=\"" + friction + "\" solref=\"" +
+                   list(p_.object_solref) + "\" solimp=\"" + list(p_.object_solimp) + "\"";
+    if (in_.options->for_rendering) {
+      hand_geom_ += " rgba=\"0.72 0.74 0.8 1\"";
+      object_geom_ += " rgba=\"0.95 0.55 0.2 1\"";
+      xml_ << "<visual><global offwidth=\"" << in_.options->offscreen_width << "\" offheight=\""
+           << in_.options->offscreen_height << "\"/><quality shadowsize=\"2048\" offsamples=\"4\"/>"
+           << "<headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.5 0.5 0.5\"/></visual>\n";
+    }
   }
 
   // Meshes: vertices only, so that MuJoCo builds (and collides with) their convex hull.
-  xml << "<asset>\n";
-  if (in.options->for_rendering)
-    xml << "<texture name=\"sky\" type=\"skybox\" builtin=\"gradient\" rgb1=\"1 1 1\" rgb2=\"0.75 0.82 0.9\" "
-           "width=\"64\" height=\"64\"/>\n";
-  std::map<std::pair<int, int>, std::string> mesh_names;
-  for (int l = 0; l < hand.num_links(); ++l)
-    for (size_t g = 0; g < hand.link(l).collisions.size(); ++g) {
-      const Shape& shape = hand.link(l).collisions[g].shape;
-      if (shape.type != ShapeType::kMesh) continue;
-      require_input(shape.mesh && shape.mesh->num_vertices() >= 4,
-                    "hand '" + hand.name() + "', link '" + hand.link(l).name + "': collision mesh '" +
-                        shape.mesh_path + "' has fewer than 4 vertices");
-      const std::string name = "hand_mesh_" + std::to_string(l) + "_" + std::to_string(g);
-      mesh_names[{l, static_cast<int>(g)}] = name;
-      xml << "<mesh name=\"" << name << "\" vertex=\"" << vertex_list(shape.mesh->vertices) << "\"/>\n";
+  void write_assets() {
+    xml_ << "<asset>\n";
+    if (in_.options->for_rendering)
+      xml_ << "<texture name=\"sky\" type=\"skybox\" builtin=\"gradient\" rgb1=\"1 1 1\" rgb2=\"0.75 0.82 "
+              "0.9\" "
+              "width=\"64\" height=\"64\"/>\n";
+    for (int l = 0; l < hand_.num_links(); ++l)
+      for (size_t g = 0; g < hand_.link(l).collisions.size(); ++g) {
+        const Shape& shape = hand_.link(l).collisions[g].shape;
+        if (shape.type != ShapeType::kMesh) continue;
+        require_input(shape.mesh && shape.mesh->num_vertices() >= 4,
+                      "hand '" + hand_.name() + "', link '" + hand_.link(l).name + "': collision mesh '" +
+                          shape.mesh_path + "' has fewer than 4 vertices");
+        const std::string name = "hand_mesh_" + std::to_string(l) + "_" + std::to_string(g);
+        mesh_names_[{l, static_cast<int>(g)}] = name;
+        xml_ << "<mesh name=\"" << name << "\" vertex=\"" << vertex_list(shape.mesh->vertices) << "\"/>\n";
+      }
+    for (size_t i = 0; i < in_.object->convex_pieces.size(); ++i) {
+      const TriangleMesh& piece = in_.object->convex_pieces[i];
+      require_input(piece.num_vertices() >= 4, "object '" + in_.object->name + "': convex piece " +
+                                                   std::to_string(i) + " has fewer than 4 vertices");
+      xml_ << "<mesh name=\"object_piece_" << i << "\" vertex=\"" << vertex_list(piece.vertices) << "\"/>\n";
     }
-  for (size_t i = 0; i < in.object->convex_pieces.size(); ++i) {
-    const TriangleMesh& piece = in.object->convex_pieces[i];
-    require_input(piece.num_vertices() >= 4, "object '" + in.object->name + "': convex piece " +
-                                                 std::to_string(i) + " has fewer than 4 vertices");
-    xml << "<mesh name=\"object_piece_" << i << "\" vertex=\"" << vertex_list(piece.vertices) << "\"/>\n";
+    xml_ << "</asset>\n";
   }
-  xml << "</asset>\n";
 
-  xml << "<worldbody>\n";
-  if (in.options->for_rendering)
-    xml << "<light directional=\"true\" pos=\"0 0 1\" dir=\"-0.3 -0.3 -1\" diffuse=\"0.6 0.6 0.6\" "
-           "castshadow=\"false\"/>\n";
-  if (weld) xml << "<body name=\"" << kHandTarget << "\" mocap=\"true\"/>\n";
-  const bool weld_palm = weld && in.palm_link >= 0;
-  if (weld_palm) xml << "<body name=\"" << kPalmTarget << "\" mocap=\"true\"/>\n";
+  std::string joint_attributes(bool is_virtual) const {
+    const double damping = is_virtual ? p_.base_damping : p_.finger_damping;
+    return " damping=\"" + num(damping) + "\" armature=\"" + num(p_.armature) + "\"";
+  }
 
-  // Hand bodies, depth first from the URDF root; geoms named in that order (MuJoCo's geom order).
-  int hand_geoms = 0;
-  std::function<void(int)> write_body = [&](int l) {
-    const Link& link = hand.link(l);
-    if (link.is_virtual && l != hand.base_link()) return;  // virtual tips: no geometry, nothing to simulate
-    const bool base = l == hand.base_link();
-    xml << "<body name=\"" << xml_escape(body_name(link.name)) << "\"";
+  // Link l's body and its subtree, depth first from the URDF root; geoms named in that order (MuJoCo's
+  // geom order).
+  void write_body(int l) {
+    const Link& link = hand_.link(l);
+    if (link.is_virtual && l != hand_.base_link()) return;  // virtual tips: no geometry, nothing to simulate
+    const bool base = l == hand_.base_link();
+    xml_ << "<body name=\"" << xml_escape(body_name(link.name)) << "\"";
     if (!base)
-      xml << " pos=\"" << vec(link.joint.X_PJ.translation()) << "\" quat=\"" << quat(link.joint.X_PJ.linear())
-          << "\"";
-    xml << ">\n";
-    if (auto it = in.inertials.find(link.name); it != in.inertials.end()) {
+      xml_ << " pos=\"" << vec(link.joint.X_PJ.translation()) << "\" quat=\""
+           << quat(link.joint.X_PJ.linear()) << "\"";
+    xml_ << ">\n";
+    if (auto it = in_.inertials.find(link.name); it != in_.inertials.end()) {
       const LinkInertial& inertial = it->second;
       const Eigen::Matrix3d& I = inertial.I_L;
-      xml << "<inertial pos=\"" << vec(inertial.p_LCm) << "\" mass=\"" << num(inertial.mass)
-          << "\" fullinertia=\"" << num(I(0, 0)) << " " << num(I(1, 1)) << " " << num(I(2, 2)) << " "
-          << num(I(0, 1)) << " " << num(I(0, 2)) << " " << num(I(1, 2)) << "\"/>\n";
+      xml_ << "<inertial pos=\"" << vec(inertial.p_LCm) << "\" mass=\"" << num(inertial.mass)
+           << "\" fullinertia=\"" << num(I(0, 0)) << " " << num(I(1, 1)) << " " << num(I(2, 2)) << " "
+           << num(I(0, 1)) << " " << num(I(0, 2)) << " " << num(I(1, 2)) << "\"/>\n";
     }
-    auto joint_attributes = [&](bool is_virtual) {
-      const double damping = is_virtual ? p.base_damping : p.finger_damping;
-      return " damping=\"" + num(damping) + "\" armature=\"" + num(p.armature) + "\"";
-    };
     if (base) {
       const char* axes[3] = {"1 0 0", "0 1 0", "0 0 1"};
       for (int i = 0; i < HandModel::kNumVirtual; ++i) {
-        const Joint& joint = hand.link(hand.full_joint_link(i)).joint;
-        xml << "<joint name=\"" << xml_escape(joint.name) << "\" type=\"" << (i < 3 ? "slide" : "hinge")
-            << "\" axis=\"" << axes[i % 3] << "\" limited=\"false\"" << joint_attributes(true) << "/>\n";
+        const Joint& joint = hand_.link(hand_.full_joint_link(i)).joint;
+        xml_ << "<joint name=\"" << xml_escape(joint.name) << "\" type=\"" << (i < 3 ? "slide" : "hinge")
+             << "\" axis=\"" << axes[i % 3] << "\" limited=\"false\"" << joint_attributes(true) << "/>\n";
       }
     } else if (link.joint.is_movable()) {
       const Joint& joint = link.joint;
       const bool limited = std::isfinite(joint.lower) && std::isfinite(joint.upper);
-      xml << "<joint name=\"" << xml_escape(joint.name) << "\" type=\""
-          << (joint.type == JointType::kPrismatic ? "slide" : "hinge") << "\" axis=\"" << vec(joint.axis_J)
-          << "\"";
+      xml_ << "<joint name=\"" << xml_escape(joint.name) << "\" type=\""
+           << (joint.type == JointType::kPrismatic ? "slide" : "hinge") << "\" axis=\"" << vec(joint.axis_J)
+           << "\"";
       if (limited)
-        xml << " limited=\"true\" range=\"" << num(joint.lower) << " " << num(joint.upper) << "\"";
+        xml_ << " limited=\"true\" range=\"" << num(joint.lower) << " " << num(joint.upper) << "\"";
       else
-        xml << " limited=\"false\"";
-      xml << joint_attributes(false) << "/>\n";
+        xml_ << " limited=\"false\"";
+      xml_ << joint_attributes(false) << "/>\n";
     }
     for (size_t g = 0; g < link.collisions.size(); ++g) {
-      const auto it = mesh_names.find({l, static_cast<int>(g)});
-      write_geom(xml, link.collisions[g], it == mesh_names.end() ? "" : it->second,
-                 " name=\"hand_geom_" + std::to_string(hand_geoms++) + "\"" + hand_geom);
+      const auto it = mesh_names_.find({l, static_cast<int>(g)});
+      write_geom(xml_, link.collisions[g], it == mesh_names_.end() ? "" : it->second,
+                 " name=\"hand_geom_" + std::to_string(hand_geoms_++) + "\"" + hand_geom_);
     }
     for (int child : link.children) write_body(child);
-    xml << "</body>\n";
-  };
-  write_body(hand.base_link());
+    xml_ << "</body>\n";
+  }
 
   // The object: a free body at O = world.
-  {
-    const SimMassProperties& m = in.mass;
+  void write_object() {
+    const SimMassProperties& m = in_.mass;
     const Eigen::Matrix3d& I = m.I_Cm;
-    xml << "<body name=\"" << kObjectBody << "\">\n<freejoint name=\"" << kObjectBody << "_free\"/>\n";
-    xml << "<inertial pos=\"" << vec(m.p_OCm) << "\" mass=\"" << num(m.mass) << "\" fullinertia=\""
-        << num(I(0, 0)) << " " << num(I(1, 1)) << " " << num(I(2, 2)) << " " << num(I(0, 1)) << " "
-        << num(I(0, 2)) << " " << num(I(1, 2)) << "\"/>\n";
-    for (size_t i = 0; i < in.object->convex_pieces.size(); ++i)
-      xml << "<geom name=\"object_geom_" << i << "\" type=\"mesh\" mesh=\"object_piece_" << i << "\""
-          << object_geom << "/>\n";
-    xml << "</body>\n";
+    xml_ << "<body name=\"" << kObjectBody << "\">\n<freejoint name=\"" << kObjectBody << "_free\"/>\n";
+    xml_ << "<inertial pos=\"" << vec(m.p_OCm) << "\" mass=\"" << num(m.mass) << "\" fullinertia=\""
+         << num(I(0, 0)) << " " << num(I(1, 1)) << " " << num(I(2, 2)) << " " << num(I(0, 1)) << " "
+         << num(I(0, 2)) << " " << num(I(1, 2)) << "\"/>\n";
+    for (size_t i = 0; i < in_.object->convex_pieces.size(); ++i)
+      xml_ << "<geom name=\"object_geom_" << i << "\" type=\"mesh\" mesh=\"object_piece_" << i << "\""
+           << object_geom_ << "/>\n";
+    xml_ << "</body>\n";
   }
-  xml << "</worldbody>\n";
 
-  if (!in.excluded.empty() || predefined_pairs) {
-    xml << "<contact>\n";
-    for (const auto& [a, b] : in.excluded)
-      xml << "<exclude body1=\"" << xml_escape(a) << "\" body2=\"" << xml_escape(b) << "\"/>\n";
+  void write_contacts() {
+    if (in_.excluded.empty() && !predefined_pairs_) return;
+    xml_ << "<contact>\n";
+    for (const auto& [a, b] : in_.excluded)
+      xml_ << "<exclude body1=\"" << xml_escape(a) << "\" body2=\"" << xml_escape(b) << "\"/>\n";
     // In the order MuJoCo's broadphase would test them: body pairs by id (hand bodies come first), then
     // geoms by id; the parameters as MuJoCo mixes the geoms' (friction: sliding twice, torsional,
     // rolling twice).
-    if (predefined_pairs) {
-      const std::string parameters = " condim=\"" + std::to_string(p.condim) + "\" friction=\"" +
-                                     num(p.friction) + " " + num(p.friction) + " " +
-                                     num(p.torsional_friction) + " " + num(p.rolling_friction) + " " +
-                                     num(p.rolling_friction) + "\" solref=\"" + list(p.hand_solref) +
-                                     "\" solimp=\"" + list(p.hand_solimp) + "\" margin=\"0\" gap=\"0\"";
-      for (int g = 0; g < hand_geoms; ++g)
-        for (size_t i = 0; i < in.object->convex_pieces.size(); ++i)
-          xml << "<pair geom1=\"hand_geom_" << g << "\" geom2=\"object_geom_" << i << "\"" << parameters
-              << "/>\n";
+    if (predefined_pairs_) {
+      const std::string parameters = " condim=\"" + std::to_string(p_.condim) + "\" friction=\"" +
+                                     num(p_.friction) + " " + num(p_.friction) + " " +
+                                     num(p_.torsional_friction) + " " + num(p_.rolling_friction) + " " +
+                                     num(p_.rolling_friction) + "\" solref=\"" + list(p_.hand_solref) +
+                                     "\" solimp=\"" + list(p_.hand_solimp) + "\" margin=\"0\" gap=\"0\"";
+      for (int g = 0; g < hand_geoms_; ++g)
+        for (size_t i = 0; i < in_.object->convex_pieces.size(); ++i)
+          xml_ << "<pair geom1=\"hand_geom_" << g << "\" geom2=\"object_geom_" << i << "\"" << parameters
+               << "/>\n";
     }
-    xml << "</contact>\n";
+    xml_ << "</contact>\n";
   }
+
   // The weld's body2 is the root's MuJoCo body name (ShadowHand's root link is called "world", which
   // MJCF would read as the world body and weld nothing).
-  if (weld) {
-    xml << "<equality>\n<weld body1=\"" << kHandTarget << "\" body2=\""
-        << xml_escape(body_name(hand.link(hand.base_link()).name)) << "\" relpose=\"0 0 0 1 0 0 0\"/>\n";
-    if (weld_palm)
-      xml << "<weld body1=\"" << kPalmTarget << "\" body2=\""
-          << xml_escape(body_name(hand.link(in.palm_link).name)) << "\" relpose=\"0 0 0 1 0 0 0\"/>\n";
-    xml << "</equality>\n";
+  void write_welds() {
+    if (!weld_) return;
+    xml_ << "<equality>\n<weld body1=\"" << kHandTarget << "\" body2=\""
+         << xml_escape(body_name(hand_.link(hand_.base_link()).name)) << "\" relpose=\"0 0 0 1 0 0 0\"/>\n";
+    if (weld_palm_)
+      xml_ << "<weld body1=\"" << kPalmTarget << "\" body2=\""
+           << xml_escape(body_name(hand_.link(in_.palm_link).name)) << "\" relpose=\"0 0 0 1 0 0 0\"/>\n";
+    xml_ << "</equality>\n";
   }
 
   // Position actuators: every URDF joint; the virtual joints too unless the root is welded.
-  xml << "<actuator>\n";
-  for (int i = 0; i < hand.num_full(); ++i) {
-    const Joint& joint = hand.link(hand.full_joint_link(i)).joint;
-    if (joint.is_virtual && weld) continue;
-    const double kp = joint.is_virtual ? p.base_stiffness : p.finger_stiffness;
-    xml << "<position name=\"act:" << xml_escape(joint.name) << "\" joint=\"" << xml_escape(joint.name)
-        << "\" kp=\"" << num(kp) << "\" ctrllimited=\"false\" forcelimited=\"false\"/>\n";
+  void write_actuators() {
+    xml_ << "<actuator>\n";
+    for (int i = 0; i < hand_.num_full(); ++i) {
+      const Joint& joint = hand_.link(hand_.full_joint_link(i)).joint;
+      if (joint.is_virtual && weld_) continue;
+      const double kp = joint.is_virtual ? p_.base_stiffness : p_.finger_stiffness;
+      xml_ << "<position name=\"act:" << xml_escape(joint.name) << "\" joint=\"" << xml_escape(joint.name)
+           << "\" kp=\"" << num(kp) << "\" ctrllimited=\"false\" forcelimited=\"false\"/>\n";
+    }
+    xml_ << "</actuator>\n";
   }
-  xml << "</actuator>\n</mujoco>\n";
-  return xml.str();
-}
+
+  const XmlInput& in_;
+  const HandModel& hand_;
+  const Protocol& p_;
+  const bool weld_, weld_palm_, predefined_pairs_;
+  std::ostringstream xml_;
+  std::string hand_geom_, object_geom_;                    // contact attributes (write_options)
+  std::map<std::pair<int, int>, std::string> mesh_names_;  // (link, collision) -> mesh (write_assets)
+  int hand_geoms_ = 0;                                     // hand geoms written (write_body)
+};
+
+std::string generate_mjcf(const XmlInput& in) { return MjcfWriter(in).text(); }
 
 std::mutex& mujoco_compile_mutex() {
   static std::mutex mutex;
