@@ -156,30 +156,48 @@ std::string Protocol::describe() const {
 }
 
 void Protocol::validate() const {
-  auto positive = [](double value, const char* field) {
+  const std::string at = "protocol '" + name + "': ";
+  auto value_text = [](double value) {
+    std::ostringstream out;
+    out << value;
+    return out.str();
+  };
+  auto positive = [&](double value, const char* field) {
     require_input(std::isfinite(value) && value > 0.0,
-                  std::string("protocol: ") + field + " must be positive, got " + std::to_string(value));
+                  at + field + " must be positive, got " + value_text(value));
+  };
+  auto not_negative = [&](double value, const char* field) {
+    require_input(std::isfinite(value) && value >= 0.0,
+                  at + field + " must not be negative, got " + value_text(value));
+  };
+  auto fraction = [&](double value, const char* field) {
+    require_input(value >= 0.0 && value <= 1.0, at + field + " must lie in [0, 1], got " + value_text(value));
   };
   positive(timestep, "timestep");
-  require_input(substeps >= 1, "protocol: substeps must be at least 1");
-  require_input(
-      integrator == "Euler" || integrator == "RK4" || integrator == "implicit",
-      "protocol: integrator must be Euler, RK4 or implicit (MuJoCo 2.2.2), got '" + integrator + "'");
-  require_input(cone == "pyramidal" || cone == "elliptic", "protocol: cone must be pyramidal or elliptic");
+  require_input(substeps >= 1, at + "substeps must be at least 1, got " + std::to_string(substeps));
+  require_input(integrator == "Euler" || integrator == "RK4" || integrator == "implicit",
+                at + "integrator must be Euler, RK4 or implicit (MuJoCo 2.2.2), got '" + integrator + "'");
+  require_input(cone == "pyramidal" || cone == "elliptic",
+                at + "cone must be pyramidal or elliptic, got '" + cone + "'");
   require_input(condim == 1 || condim == 3 || condim == 4 || condim == 6,
-                "protocol: condim must be 1, 3, 4 or 6");
+                at + "condim must be 1, 3, 4 or 6, got " + std::to_string(condim));
   positive(friction, "friction");
-  require_input(finger_stiffness >= 0.0 && finger_damping >= 0.0 && armature >= 0.0,
-                "protocol: stiffness, damping and armature must not be negative");
-  require_input(object_mass > 0.0 || density > 0.0, "protocol: need a positive density or object_mass");
-  require_input(
-      outer_fraction >= 0.0 && outer_fraction <= 1.0 && inner_fraction >= 0.0 && inner_fraction <= 1.0,
-      "protocol: outer_fraction and inner_fraction must lie in [0, 1]");
-  require_input(!directions.empty(), "protocol: no force directions");
-  require_input(force_time >= 0.0 && closing_time >= 0.0 && pregrasp_to_grasp_time >= 0.0 &&
-                    grasp_to_squeeze_time >= 0.0 && check_interval >= 0.0,
-                "protocol: times must not be negative");
-  require_input(interpolation_points >= 1, "protocol: interpolation_points must be at least 1");
+  not_negative(finger_stiffness, "finger_stiffness");
+  not_negative(finger_damping, "finger_damping");
+  not_negative(armature, "armature");
+  require_input(object_mass > 0.0 || density > 0.0,
+                at + "needs a positive density or object_mass, got density " + value_text(density) +
+                    " and object_mass " + value_text(object_mass));
+  fraction(outer_fraction, "outer_fraction");
+  fraction(inner_fraction, "inner_fraction");
+  require_input(!directions.empty(), at + "no force directions");
+  not_negative(force_time, "force_time");
+  not_negative(closing_time, "closing_time");
+  not_negative(pregrasp_to_grasp_time, "pregrasp_to_grasp_time");
+  not_negative(grasp_to_squeeze_time, "grasp_to_squeeze_time");
+  not_negative(check_interval, "check_interval");
+  require_input(interpolation_points >= 1,
+                at + "interpolation_points must be at least 1, got " + std::to_string(interpolation_points));
   positive(max_displacement, "max_displacement");
 }
 

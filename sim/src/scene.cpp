@@ -468,35 +468,7 @@ void install_mujoco_handlers() {
   });
 }
 
-SimScene::~SimScene() {
-  if (model_) delete_model(model_);
-}
-SimScene::SimScene(SimScene&& other) noexcept { *this = std::move(other); }
-SimScene& SimScene::operator=(SimScene&& other) noexcept {
-  if (this == &other) return *this;
-  if (model_) delete_model(model_);
-  model_ = other.model_;
-  other.model_ = nullptr;
-  hand_ = other.hand_;
-  protocol_ = std::move(other.protocol_);
-  object_mass_ = other.object_mass_;
-  object_name_ = std::move(other.object_name_);
-  mjcf_ = std::move(other.mjcf_);
-  qpos_of_full_ = std::move(other.qpos_of_full_);
-  dof_of_full_ = std::move(other.dof_of_full_);
-  actuator_of_full_ = std::move(other.actuator_of_full_);
-  object_body_ = other.object_body_;
-  object_qpos_ = other.object_qpos_;
-  object_dof_ = other.object_dof_;
-  mocap_ = other.mocap_;
-  palm_mocap_ = other.palm_mocap_;
-  palm_link_ = other.palm_link_;
-  geom_role_ = std::move(other.geom_role_);
-  body_of_link_ = std::move(other.body_of_link_);
-  link_of_body_ = std::move(other.link_of_body_);
-  excluded_pairs_ = std::move(other.excluded_pairs_);
-  return *this;
-}
+void SimScene::ModelDeleter::operator()(mjModel* model) const { delete_model(model); }
 
 SimScene SimScene::build(const HandModel& hand, const SimObject& object, const Protocol& protocol,
                          const SceneOptions& options) {
@@ -515,8 +487,8 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
   scene.object_mass_ = in.mass;
   scene.object_name_ = object.name;
   scene.mjcf_ = generate_mjcf(in);
-  scene.model_ = compile(scene.mjcf_);
-  sort_pairs_by_geom(scene.model_);
+  scene.model_.reset(compile(scene.mjcf_));
+  sort_pairs_by_geom(scene.model_.get());
 
   auto body_role = [&](const mjModel* m) {
     const int object_body = mj_name2id(m, mjOBJ_BODY, kObjectBody);
@@ -529,7 +501,7 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
   if (protocol.hand_self_collision) {
     // Hand link pairs that touch at rest (zero and canonical configurations) would push each other apart
     // for ever: switch their contacts off, then compile again.
-    const mjModel* m = scene.model_;
+    const mjModel* m = scene.model_.get();
     const std::vector<int> role = body_role(m);
     mjData* d = mj_makeData(m);
     std::set<std::pair<int, int>> pairs;
@@ -555,15 +527,14 @@ SimScene SimScene::build(const HandModel& hand, const SimObject& object, const P
       in.excluded.push_back({mj_id2name(m, mjOBJ_BODY, a), mj_id2name(m, mjOBJ_BODY, b)});
     mj_deleteData(d);
     if (!in.excluded.empty()) {
-      delete_model(scene.model_);
-      scene.model_ = nullptr;
+      scene.model_.reset();
       scene.mjcf_ = generate_mjcf(in);
-      scene.model_ = compile(scene.mjcf_);
+      scene.model_.reset(compile(scene.mjcf_));
     }
     scene.excluded_pairs_ = in.excluded;
   }
 
-  const mjModel* m = scene.model_;
+  const mjModel* m = scene.model_.get();
   scene.geom_role_ = body_role(m);
   scene.object_body_ = mj_name2id(m, mjOBJ_BODY, kObjectBody);
   const int free_joint = mj_name2id(m, mjOBJ_JOINT, (std::string(kObjectBody) + "_free").c_str());

@@ -6,8 +6,11 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <iostream>
 #include <numbers>
+
+#include <functional>
 
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
@@ -120,6 +123,30 @@ class DemoHandSim : public ::testing::Test {
   static HandModel* hand_;
 };
 HandModel* DemoHandSim::hand_ = nullptr;
+
+TEST(Protocol, ValidateNamesTheFieldAndTheValue) {
+  const auto message = [](const std::function<void(Protocol&)>& change) {
+    Protocol protocol = Protocol::paper();
+    change(protocol);
+    try {
+      protocol.validate();
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  const std::string timestep = message([](Protocol& p) { p.timestep = -0.01; });
+  EXPECT_NE(timestep.find("timestep"), std::string::npos) << timestep;
+  EXPECT_NE(timestep.find("-0.01"), std::string::npos) << timestep;
+  const std::string cone = message([](Protocol& p) { p.cone = "round"; });
+  EXPECT_NE(cone.find("'round'"), std::string::npos) << cone;
+  const std::string inner = message([](Protocol& p) { p.inner_fraction = 1.5; });
+  EXPECT_NE(inner.find("inner_fraction"), std::string::npos) << inner;
+  EXPECT_NE(inner.find("1.5"), std::string::npos) << inner;
+  const std::string damping = message([](Protocol& p) { p.finger_damping = -2; });
+  EXPECT_NE(damping.find("finger_damping must not be negative, got -2"), std::string::npos) << damping;
+  EXPECT_EQ(message([](Protocol&) {}), "no error");
+}
 
 TEST_F(DemoHandSim, SceneKinematicsMatchDexsynthFk) {
   const SimScene scene = SimScene::build(*hand_, testing::box_object({0.04, 0.04, 0.04}), Protocol::paper());

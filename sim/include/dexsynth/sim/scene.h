@@ -43,13 +43,12 @@ class SimScene {
   /// the generated model (its message is included) or the object has no volume.
   static SimScene build(const HandModel& hand, const SimObject& object, const Protocol& protocol,
                         const SceneOptions& options = {});
-  ~SimScene();
-  SimScene(SimScene&&) noexcept;
-  SimScene& operator=(SimScene&&) noexcept;
+  SimScene(SimScene&&) noexcept = default;
+  SimScene& operator=(SimScene&&) noexcept = default;
   SimScene(const SimScene&) = delete;
   SimScene& operator=(const SimScene&) = delete;
 
-  const mjModel_* model() const { return model_; }
+  const mjModel_* model() const { return model_.get(); }
   const HandModel& hand() const { return *hand_; }
   const Protocol& protocol() const { return protocol_; }
   const SimMassProperties& object_mass() const { return object_mass_; }
@@ -83,7 +82,12 @@ class SimScene {
 
  private:
   SimScene() = default;
-  mjModel_* model_ = nullptr;
+  // Deletes a compiled model, forgetting first what the convex collision remembers of it (a new model can
+  // be allocated where this one was).
+  struct ModelDeleter {
+    void operator()(mjModel_* model) const;
+  };
+  std::unique_ptr<mjModel_, ModelDeleter> model_;
   const HandModel* hand_ = nullptr;
   Protocol protocol_;
   SimMassProperties object_mass_;
