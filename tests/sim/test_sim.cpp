@@ -10,8 +10,6 @@
 #include <iostream>
 #include <numbers>
 
-#include <functional>
-
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 #include <Eigen/Geometry>
