@@ -203,6 +203,151 @@ mjData_* SimData::closed() {
   return closed_;
 }
 
+namespace {
+
+// Penetration of the grasp and of the opened pose; false when the opened pose penetrates too deeply.
+bool check_initial_penetration(Run& run, const Protocol& p, const Eigen::VectorXd& q_full, GraspResult& r) {
+  run.reset();
+  run.set_configuration(q_full);
+  r.grasp_penetration = run.penetration();
+  run.reset();
+  run.set_configuration(r.q_outer);
+  r.initial_penetration = run.penetration();
+  r.penetration_flagged = std::max(r.grasp_penetration, r.initial_penetration) > p.flag_penetration;
+  if (p.max_initial_penetration >= 0.0 && r.initial_penetration > p.max_initial_penetration) {
+    r.failure = "penetration";
+    return false;
+  }
+  return true;
+}
+
+// The paper's schedule: close once, then each force in turn; the displacement is measured from the end of
+// closing (or the start). False when the simulation failed.
+bool run_sequential(Run& run, const Protocol& p, const Eigen::VectorXd& q_full, double force,
+                    GraspResult& r) {
+  const Eigen::Quaterniond identity = Eigen::Quaterniond::Identity();
+  run.reset();
+  run.set_configuration(r.q_outer);
+  run.set_base_target(q_full);
+  run.set_targets(r.q_inner);
+  if (!run.advance(run.steps(p.closing_time), r)) return false;
+  std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
+  const ObjectPose closed = run.object_pose();
+  const ObjectPose reference =
+      p.displacement_from_start ? ObjectPose{Eigen::Vector3d::Zero(), identity} : closed;
+  bool ok = true;
+  for (size_t k = 0; k < p.directions.size() && ok; ++k) {
+    run.set_force(p.directions[k], force);
+    ok = run.advance(run.steps(p.force_time), r);
+    const ObjectPose now = run.object_pose();
+    r.displacement[k] = (now.p_WO - reference.p_WO).norm();
+    r.rotation[k] = rotation_angle(reference.q_WO, now.q_WO);
+  }
+  run.set_force({0, 0, 0}, 0.0);
+  if (ok) {
+    const double moved = r.displacement.back(), turned = r.rotation.back();
+    if (moved > p.max_displacement)
+      r.failure = "moved";
+    else if (p.max_rotation >= 0.0 && turned > p.max_rotation)
+      r.failure = "rotated";
+  }
+  return ok;
+}
+
+// Pre-grasp to grasp to squeeze in interpolated steps, from a fresh reset (or, after the first direction,
+// its restored copy).
+bool close_per_direction(Run& run, const Protocol& p, const Eigen::VectorXd& q_full, GraspResult& r) {
+  const int per_point_1 = run.steps(p.pregrasp_to_grasp_time / p.interpolation_points);
+  const int per_point_2 = run.steps(p.grasp_to_squeeze_time / p.interpolation_points);
+  run.reset();
+  run.set_configuration(r.q_outer);
+  run.set_base_target(q_full);
+  run.set_force({0, 0, 0}, 0.0);
+  bool ok = true;
+  for (int j = 1; j <= p.interpolation_points && ok; ++j) {
+    const double t = static_cast<double>(j) / p.interpolation_points;
+    run.set_targets(r.q_outer + t * (q_full - r.q_outer));
+    ok = run.advance(per_point_1, r);
+  }
+  for (int j = 1; j <= p.interpolation_points && ok; ++j) {
+    const double t = static_cast<double>(j) / p.interpolation_points;
+    run.set_targets(q_full + t * (r.q_inner - q_full));
+    ok = run.advance(per_point_2, r);
+  }
+  return ok;
+}
+
+// The benchmark's schedule: per direction, close from a fresh reset, then the force, checked every
+// check_interval; the displacement is measured from the start. False when the simulation failed.
+bool run_per_direction(Run& run, const SimScene& scene, SimData& data, const ValidateOptions& options,
+                       const Eigen::VectorXd& q_full, double force, GraspResult& r) {
+  const Protocol& p = scene.protocol();
+  const Eigen::Quaterniond identity = Eigen::Quaterniond::Identity();
+  const size_t directions = p.directions.size();
+  const int per_check = std::max(1, run.steps(p.check_interval > 0.0 ? p.check_interval : p.force_time));
+  const int checks =
+      std::max(1, static_cast<int>(std::lround(p.force_time * 1.0 / (per_check * p.timestep))));
+  bool ok = true;
+  for (size_t k = 0; k < directions && ok; ++k) {
+    // Every direction starts from a fresh reset and the same closing, which MuJoCo (deterministic)
+    // reproduces bit for bit: simulate it once and restore the whole mjData (state, warm start,
+    // warning counters) for the other directions.
+    if (k > 0 && options.reuse_closing) {
+      mj_copyData(data.get(), scene.model(), data.closed());
+    } else {
+      if (!close_per_direction(run, p, q_full, r)) return false;
+      if (k == 0) std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
+      if (k == 0 && directions > 1 && options.reuse_closing)
+        mj_copyData(data.closed(), scene.model(), data.get());
+    }
+    run.set_force(p.directions[k], force);
+    bool held = true;
+    for (int c = 0; c < checks && ok; ++c) {
+      ok = run.advance(per_check, r);
+      const ObjectPose now = run.object_pose();
+      r.displacement[k] = now.p_WO.norm();
+      r.rotation[k] = rotation_angle(identity, now.q_WO);
+      held =
+          r.displacement[k] < p.max_displacement && (p.max_rotation < 0.0 || r.rotation[k] < p.max_rotation);
+      if (!held) break;
+    }
+    if (ok && !held && r.failure.empty())
+      r.failure = r.displacement[k] >= p.max_displacement ? "moved" : "rotated";
+    if (!held && !options.run_all_directions) break;
+  }
+  return ok;
+}
+
+// The verdicts and the post-simulation state: q with the base pose in the object's final frame.
+void record_final_state(const Run& run, const HandModel& hand, const Protocol& p,
+                        const Eigen::VectorXd& q_full, FinalState& state) {
+  GraspResult& r = state.result;
+  const ObjectPose end = run.object_pose();
+  r.final_distance = end.p_WO.norm();
+  r.success = r.failure.empty();
+  r.filter_success = r.success && (p.max_filter_distance < 0.0 || r.final_distance <= p.max_filter_distance);
+  const Eigen::VectorXd q_world = run.q_world(hand.num_full());
+  state.q_world = q_world;
+  state.p_WO = end.p_WO;
+  state.quat_WO = Eigen::Vector4d(end.q_WO.w(), end.q_WO.x(), end.q_WO.y(), end.q_WO.z());
+  if (q_world.allFinite() && end.p_WO.allFinite()) {
+    Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+    X_WB.translation() = q_world.head<3>();
+    X_WB.linear() = rotation_xyz(q_world.segment<3>(3));
+    Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+    X_WO.translation() = end.p_WO;
+    X_WO.linear() = end.q_WO.toRotationMatrix();
+    const Eigen::Isometry3d X_OB = X_WO.inverse() * X_WB;
+    r.q_final = q_world;
+    r.q_final.head<3>() = X_OB.translation();
+    r.q_final.segment<3>(3) = xyz_angles(X_OB.linear(), q_full.segment<3>(3));
+  } else {
+    r.q_final = Eigen::VectorXd::Constant(hand.num_full(), kNaN);
+  }
+}
+
+}  // namespace
+
 FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,
                           const ValidateOptions& options) {
   const HandModel& hand = scene.hand();
@@ -212,9 +357,8 @@ FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::Vec
                                                       std::to_string(hand.num_full()));
   FinalState state;
   GraspResult& r = state.result;
-  const size_t directions = p.directions.size();
-  r.displacement.assign(directions, kNaN);
-  r.rotation.assign(directions, kNaN);
+  r.displacement.assign(p.directions.size(), kNaN);
+  r.rotation.assign(p.directions.size(), kNaN);
   r.q_final = q_full;
   r.q_outer = r.q_inner = q_full;
   state.q_world = q_full;
@@ -235,127 +379,19 @@ FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::Vec
 
   Run run(scene, data.get());
   const double force = p.force_acceleration * scene.object_mass().mass;
-  const Eigen::Quaterniond identity = Eigen::Quaterniond::Identity();
-  bool ok = true;
   try {
-    run.reset();
-    run.set_configuration(q_full);
-    r.grasp_penetration = run.penetration();
-    run.reset();
-    run.set_configuration(r.q_outer);
-    r.initial_penetration = run.penetration();
-    r.penetration_flagged = std::max(r.grasp_penetration, r.initial_penetration) > p.flag_penetration;
-    if (p.max_initial_penetration >= 0.0 && r.initial_penetration > p.max_initial_penetration) {
-      r.failure = "penetration";
-      ok = false;
-    }
-
-    if (ok && p.schedule == ForceSchedule::kSequential) {
-      run.reset();
-      run.set_configuration(r.q_outer);
-      run.set_base_target(q_full);
-      run.set_targets(r.q_inner);
-      ok = run.advance(run.steps(p.closing_time), r);
-      if (ok) {
-        std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
-        const ObjectPose closed = run.object_pose();
-        const ObjectPose reference =
-            p.displacement_from_start ? ObjectPose{Eigen::Vector3d::Zero(), identity} : closed;
-        for (size_t k = 0; k < directions && ok; ++k) {
-          run.set_force(p.directions[k], force);
-          ok = run.advance(run.steps(p.force_time), r);
-          const ObjectPose now = run.object_pose();
-          r.displacement[k] = (now.p_WO - reference.p_WO).norm();
-          r.rotation[k] = rotation_angle(reference.q_WO, now.q_WO);
-        }
-        run.set_force({0, 0, 0}, 0.0);
-        if (ok) {
-          const double moved = r.displacement.back(), turned = r.rotation.back();
-          if (moved > p.max_displacement)
-            r.failure = "moved";
-          else if (p.max_rotation >= 0.0 && turned > p.max_rotation)
-            r.failure = "rotated";
-        }
-      }
-    } else if (ok) {
-      const int per_point_1 = run.steps(p.pregrasp_to_grasp_time / p.interpolation_points);
-      const int per_point_2 = run.steps(p.grasp_to_squeeze_time / p.interpolation_points);
-      const int per_check = std::max(1, run.steps(p.check_interval > 0.0 ? p.check_interval : p.force_time));
-      const int checks =
-          std::max(1, static_cast<int>(std::lround(p.force_time * 1.0 / (per_check * p.timestep))));
-      for (size_t k = 0; k < directions && ok; ++k) {
-        // Every direction starts from a fresh reset and the same closing, which MuJoCo (deterministic)
-        // reproduces bit for bit: simulate it once and restore the whole mjData (state, warm start,
-        // warning counters) for the other directions.
-        if (k > 0 && options.reuse_closing) {
-          mj_copyData(data.get(), scene.model(), data.closed());
-        } else {
-          run.reset();
-          run.set_configuration(r.q_outer);
-          run.set_base_target(q_full);
-          run.set_force({0, 0, 0}, 0.0);
-          for (int j = 1; j <= p.interpolation_points && ok; ++j) {
-            const double t = static_cast<double>(j) / p.interpolation_points;
-            run.set_targets(r.q_outer + t * (q_full - r.q_outer));
-            ok = run.advance(per_point_1, r);
-          }
-          for (int j = 1; j <= p.interpolation_points && ok; ++j) {
-            const double t = static_cast<double>(j) / p.interpolation_points;
-            run.set_targets(q_full + t * (r.q_inner - q_full));
-            ok = run.advance(per_point_2, r);
-          }
-          if (!ok) break;
-          if (k == 0) std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
-          if (k == 0 && directions > 1 && options.reuse_closing)
-            mj_copyData(data.closed(), scene.model(), data.get());
-        }
-        run.set_force(p.directions[k], force);
-        bool held = true;
-        for (int c = 0; c < checks && ok; ++c) {
-          ok = run.advance(per_check, r);
-          const ObjectPose now = run.object_pose();
-          r.displacement[k] = now.p_WO.norm();
-          r.rotation[k] = rotation_angle(identity, now.q_WO);
-          held = r.displacement[k] < p.max_displacement &&
-                 (p.max_rotation < 0.0 || r.rotation[k] < p.max_rotation);
-          if (!held) break;
-        }
-        if (ok && !held && r.failure.empty())
-          r.failure = r.displacement[k] >= p.max_displacement ? "moved" : "rotated";
-        if (!held && !options.run_all_directions) break;
-      }
+    if (check_initial_penetration(run, p, q_full, r)) {
+      if (p.schedule == ForceSchedule::kSequential)
+        run_sequential(run, p, q_full, force, r);
+      else
+        run_per_direction(run, scene, data, options, q_full, force, r);
     }
   } catch (const std::exception& error) {
     r.failure = "simulator_error";
     r.warnings.push_back(error.what());
-    ok = false;
   }
   run.collect_warnings(r);
-
-  const ObjectPose end = run.object_pose();
-  r.final_distance = end.p_WO.norm();
-  r.success = r.failure.empty();
-  r.filter_success = r.success && (p.max_filter_distance < 0.0 || r.final_distance <= p.max_filter_distance);
-
-  // Post-simulation q with the base pose in the object's final frame.
-  const Eigen::VectorXd q_world = run.q_world(hand.num_full());
-  state.q_world = q_world;
-  state.p_WO = end.p_WO;
-  state.quat_WO = Eigen::Vector4d(end.q_WO.w(), end.q_WO.x(), end.q_WO.y(), end.q_WO.z());
-  if (q_world.allFinite() && end.p_WO.allFinite()) {
-    Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
-    X_WB.translation() = q_world.head<3>();
-    X_WB.linear() = rotation_xyz(q_world.segment<3>(3));
-    Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
-    X_WO.translation() = end.p_WO;
-    X_WO.linear() = end.q_WO.toRotationMatrix();
-    const Eigen::Isometry3d X_OB = X_WO.inverse() * X_WB;
-    r.q_final = q_world;
-    r.q_final.head<3>() = X_OB.translation();
-    r.q_final.segment<3>(3) = xyz_angles(X_OB.linear(), q_full.segment<3>(3));
-  } else {
-    r.q_final = Eigen::VectorXd::Constant(hand.num_full(), kNaN);
-  }
+  record_final_state(run, hand, p, q_full, state);
   return state;
 }
 
