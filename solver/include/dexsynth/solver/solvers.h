@@ -12,7 +12,8 @@
 namespace dexsynth {
 
 enum class HessianApproximation {
-  kGaussNewton,    ///< 2 J^T J + damping I from the terms' residual Jacobians (default: see docs/SOLVER.md)
+  kGaussNewton,  ///< 2 J^T J + damping I from the terms' residual Jacobians (default: see docs/SYNTHESIS.md,
+                 ///< "Ipopt polish")
   kLimitedMemory,  ///< Ipopt's L-BFGS (hessian_approximation = limited-memory)
 };
 
