@@ -20,6 +20,7 @@ add_subdirectory(geometry)
 add_subdirectory(kinematics)
 add_subdirectory(energies)
 add_subdirectory(solver)
+add_subdirectory(dro)
 add_subdirectory(sim)
 add_subdirectory(dataset)
 
