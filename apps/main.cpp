@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   dexsynth::cli::add_generate_command(app);
   dexsynth::cli::add_sim_commands(app);
   dexsynth::cli::add_dataset_commands(app);
+  dexsynth::cli::add_dro_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

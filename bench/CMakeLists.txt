@@ -10,4 +10,5 @@ target_link_libraries(dexsynth_bench_support INTERFACE benchmark::benchmark dexs
 add_subdirectory(geometry)
 add_subdirectory(kinematics)
 add_subdirectory(solver)
+add_subdirectory(dro)
 add_subdirectory(sim)

@@ -63,13 +63,17 @@ void check_matrix(const HandModel& hand, const Eigen::MatrixXd& distances, const
     require_input(!seen[row], where + ": robot_indices holds " + std::to_string(row) + " twice");
     seen[row] = 1;
   }
+  // The message is built only for the first bad entry: 262,144 entries, most of them fine.
+  if ((distances.array().isFinite() && distances.array() >= 0.0).all()) return;
   for (Eigen::Index j = 0; j < distances.cols(); ++j)
     for (Eigen::Index i = 0; i < distances.rows(); ++i) {
       const double d = distances(i, j);
-      require_input(std::isfinite(d), where + ": distances(" + std::to_string(i) + ", " + std::to_string(j) +
-                                          ") is " + std::to_string(d) + " (NaN or infinite)");
-      require_input(d >= 0.0, where + ": distances(" + std::to_string(i) + ", " + std::to_string(j) +
-                                  ") is " + std::to_string(d) + " (distances must be >= 0)");
+      if (!std::isfinite(d))
+        throw InputError(where + ": distances(" + std::to_string(i) + ", " + std::to_string(j) + ") is " +
+                         std::to_string(d) + " (NaN or infinite)");
+      if (d < 0.0)
+        throw InputError(where + ": distances(" + std::to_string(i) + ", " + std::to_string(j) + ") is " +
+                         std::to_string(d) + " (distances must be >= 0)");
     }
 }
 

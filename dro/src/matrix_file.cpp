@@ -1,4 +1,4 @@
-// D(R,O) matrix files: HDF5 (rank-3 batches, which the Table of io/ does not hold: rank <= 2) and NumPy
+// D(R,O) matrix files: HDF5 (rank-3 batches, which io's Table does not hold: rank <= 2) and NumPy
 // .npy, float32 or float64 (docs/FORMAT.md, "D(R,O) matrices").
 
 #include <unistd.h>
@@ -16,6 +16,7 @@
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/dro/refine.h"
+#include "dexsynth/io/hdf5_table.h"
 
 namespace dexsynth::dro {
 namespace {
@@ -163,24 +164,14 @@ void write_strings(hid_t file, const std::string& name, const std::vector<std::s
   if (!pointers.empty()) check(H5Awrite(attribute, type, pointers.data()), "writing attribute " + name);
 }
 
-/// Writes through `write(temporary)` and renames into place: a reader sees the old file or the new one.
-void write_atomically(const std::filesystem::path& path,
-                      const std::function<void(const std::filesystem::path&)>& write) {
+/// Fails early on a missing or unwritable folder (io's write_atomically then writes a temporary beside
+/// `path`, flushes and renames it into place: a reader sees the old file or the whole new one).
+void require_writable_folder(const std::filesystem::path& path) {
   const std::filesystem::path folder = std::filesystem::absolute(path).parent_path();
   require_input(std::filesystem::is_directory(folder),
                 quoted(path) + ": folder '" + folder.string() + "' does not exist");
   require_input(::access(folder.c_str(), W_OK) == 0,
                 quoted(path) + ": folder '" + folder.string() + "' is not writable");
-  std::filesystem::path temporary = path;
-  temporary += ".tmp-dro-" + std::to_string(::getpid());
-  try {
-    write(temporary);
-    std::filesystem::rename(temporary, path);
-  } catch (...) {
-    std::error_code ignored;
-    std::filesystem::remove(temporary, ignored);
-    throw;
-  }
 }
 
 // --- .npy (format versions 1 to 3; little-endian float32/float64; C or Fortran order)
@@ -398,6 +389,7 @@ void write_matrices(const std::filesystem::path& path, const MatrixSet& set) {
   const std::string where = quoted(path);
   require_input(!set.distances.empty(), where + ": no matrices to write");
   check_counts(set, where);
+  require_writable_folder(path);
   const std::size_t n = set.distances.size();
   const std::size_t rows = set.distances[0].rows(), cols = set.distances[0].cols();
   std::vector<double> distances;

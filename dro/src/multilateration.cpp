@@ -61,34 +61,51 @@ Points3 multilaterate(const Eigen::MatrixXd& distances, const Points3& object_W,
   const Eigen::Index m = object_W.rows();
   const int k = static_cast<int>(std::min<Eigen::Index>(options.nearest, m));
   std::vector<int> order(m);
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<double> o(3 * k), d(k), base(k);
   for (Eigen::Index i = 0; i < distances.rows(); ++i) {
-    std::iota(order.begin(), order.end(), 0);
-    std::nth_element(order.begin(), order.begin() + (k - 1), order.end(), [&](int a, int b) {
-      return distances(i, a) < distances(i, b) || (distances(i, a) == distances(i, b) && a < b);
-    });
+    if (k < m) {
+      std::iota(order.begin(), order.end(), 0);
+      std::nth_element(order.begin(), order.begin() + (k - 1), order.end(), [&](int a, int b) {
+        return distances(i, a) < distances(i, b) || (distances(i, a) == distances(i, b) && a < b);
+      });
+    }
+    for (int t = 0; t < k; ++t) {
+      for (int c = 0; c < 3; ++c) o[3 * t + c] = object_W(order[t], c);
+      d[t] = distances(i, order[t]);
+      const double scale = d[t] + options.weight_length;
+      base[t] = 1.0 / (scale * scale);
+    }
     Eigen::Vector3d p = points.row(i).transpose();
     for (int iteration = 0; iteration < options.iterations; ++iteration) {
-      Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-      Eigen::Vector3d g = Eigen::Vector3d::Zero();
+      // Plain loops: one pass over the object points per iteration (the hot loop of recovery).
+      double h00 = 0, h01 = 0, h02 = 0, h11 = 0, h12 = 0, h22 = 0, g0 = 0, g1 = 0, g2 = 0;
       for (int t = 0; t < k; ++t) {
-        const int j = order[t];
-        const Eigen::Vector3d offset = p - object_W.row(j).transpose();
-        const double length = offset.norm();
-        if (length < 1e-12) continue;
-        const Eigen::Vector3d J = offset / length;
-        const double r = length - distances(i, j);
-        const double scale = distances(i, j) + options.weight_length;
-        double w = 1.0 / (scale * scale);
-        if (std::abs(r) > options.huber) w *= options.huber / std::abs(r);
-        H.noalias() += w * J * J.transpose();
-        g.noalias() += w * r * J;
+        const double x = p[0] - o[3 * t], y = p[1] - o[3 * t + 1], z = p[2] - o[3 * t + 2];
+        const double length = std::max(std::sqrt(x * x + y * y + z * z), 1e-12);
+        const double r = length - d[t];
+        // Huber: weight 1 inside the threshold, threshold / |r| beyond it.
+        const double w = base[t] * (std::abs(r) > options.huber ? options.huber / std::abs(r) : 1.0);
+        const double inverse = 1.0 / length, ux = x * inverse, uy = y * inverse, uz = z * inverse;
+        const double wx = w * ux, wy = w * uy, wz = w * uz;
+        h00 += wx * ux;
+        h01 += wx * uy;
+        h02 += wx * uz;
+        h11 += wy * uy;
+        h12 += wy * uz;
+        h22 += wz * uz;
+        g0 += wx * r;
+        g1 += wy * r;
+        g2 += wz * r;
       }
+      Eigen::Matrix3d H;
+      H << h00, h01, h02, h01, h11, h12, h02, h12, h22;
       const Eigen::LDLT<Eigen::Matrix3d> ldlt(H);
       if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) break;
-      const Eigen::Vector3d step = ldlt.solve(-g);
+      const Eigen::Vector3d step = ldlt.solve(-Eigen::Vector3d(g0, g1, g2));
       if (!step.allFinite()) break;
       p += step;
-      if (step.norm() < 1e-13) break;
+      if (step.norm() < options.tolerance) break;
     }
     points.row(i) = p.transpose();
   }
