@@ -76,6 +76,7 @@ Protocol Protocol::strict() {
   p.displacement_from_start = true;
   p.max_initial_penetration = 0.01;
   p.flag_penetration = 0.01;
+  p.max_self_penetration = 0.01;
   return p;
 }
 
@@ -134,6 +135,7 @@ std::string Protocol::to_json() const {
   j["displacement_from_start"] = displacement_from_start;
   j["max_initial_penetration"] = max_initial_penetration;
   j["flag_penetration"] = flag_penetration;
+  j["max_self_penetration"] = max_self_penetration;
   return j.dump();
 }
 
@@ -199,6 +201,9 @@ void Protocol::validate() const {
   require_input(interpolation_points >= 1,
                 at + "interpolation_points must be at least 1, got " + std::to_string(interpolation_points));
   positive(max_displacement, "max_displacement");
+  require_input(max_self_penetration < 0.0 || hand_self_collision,
+                at + "max_self_penetration " + value_text(max_self_penetration) +
+                    " needs hand_self_collision (hand-hand contacts are not computed without it)");
 }
 
 }  // namespace dexsynth

@@ -10,7 +10,8 @@ Table validation_table(const std::vector<GraspResult>& results, const HandModel&
   const int D = static_cast<int>(protocol.directions.size());
   std::vector<std::uint8_t> success(n), filter(n), flagged(n), diverged(n);
   std::vector<std::string> failure(n), warnings(n);
-  std::vector<double> final_distance(n), grasp_penetration(n), initial_penetration(n);
+  std::vector<double> final_distance(n), grasp_penetration(n), initial_penetration(n), grasp_self(n),
+      initial_self(n), closing_displacement(n), closing_rotation(n);
   std::vector<std::int32_t> contacts(n), links(n);
   Eigen::MatrixXd displacement(n, D), rotation(n, D), q_final(n, F), q_outer(n, F), q_inner(n, F);
   Eigen::MatrixXi closing(n, K);
@@ -25,6 +26,10 @@ Table validation_table(const std::vector<GraspResult>& results, const HandModel&
     final_distance[i] = r.final_distance;
     grasp_penetration[i] = r.grasp_penetration;
     initial_penetration[i] = r.initial_penetration;
+    grasp_self[i] = r.grasp_self_penetration;
+    initial_self[i] = r.initial_self_penetration;
+    closing_displacement[i] = r.closing_displacement;
+    closing_rotation[i] = r.closing_rotation;
     contacts[i] = r.contacts_after_closing;
     links[i] = r.links_in_contact;
     for (int k = 0; k < D; ++k) {
@@ -49,6 +54,10 @@ Table validation_table(const std::vector<GraspResult>& results, const HandModel&
   a[prefix + "final_distance"] = Array::from(final_distance);
   a[prefix + "grasp_penetration"] = Array::from(grasp_penetration);
   a[prefix + "initial_penetration"] = Array::from(initial_penetration);
+  a[prefix + "grasp_self_penetration"] = Array::from(grasp_self);
+  a[prefix + "initial_self_penetration"] = Array::from(initial_self);
+  a[prefix + "closing_displacement"] = Array::from(closing_displacement);
+  a[prefix + "closing_rotation"] = Array::from(closing_rotation);
   a[prefix + "penetration_flagged"] = Array::bools(flagged);
   a[prefix + "contacts_after_closing"] = Array::from(contacts);
   a[prefix + "links_in_contact"] = Array::from(links);
@@ -60,6 +69,8 @@ Table validation_table(const std::vector<GraspResult>& results, const HandModel&
   a[prefix + "closing_direction"] = Array::from(closing);
   a[prefix + "displacement"].attributes["units"] = "m";
   a[prefix + "rotation"].attributes["units"] = "rad";
+  a[prefix + "closing_displacement"].attributes["units"] = "m";
+  a[prefix + "closing_rotation"].attributes["units"] = "rad";
   a[prefix + "q_final"].attributes["frame"] = "base pose in the object's final frame";
   a[prefix + "closing_direction"].attributes["columns"] =
       "independent coordinates (mimic followers left out)";

@@ -77,13 +77,20 @@ class Run {
   }
 
   // Deepest hand-object penetration at the current qpos, m (>= 0).
-  double penetration() {
+  // Deepest hand-object and hand-hand penetrations at the current configuration, m (>= 0).
+  struct Penetration {
+    double object = 0.0, self = 0.0;
+  };
+  Penetration penetration() {
     mj_kinematics(m_, d_);
     mj_collision(m_, d_);
-    double depth = 0.0;
+    Penetration depth;
     for (int k = 0; k < d_->ncon; ++k) {
       const mjContact& c = d_->contact[k];
-      if (is_hand_object(c)) depth = std::max(depth, -c.dist);
+      if (is_hand_object(c))
+        depth.object = std::max(depth.object, -c.dist);
+      else if (s_.is_hand_geom(c.geom1) && s_.is_hand_geom(c.geom2))
+        depth.self = std::max(depth.self, -c.dist);
     }
     return depth;
   }
@@ -205,20 +212,37 @@ mjData_* SimData::closed() {
 
 namespace {
 
-// Penetration of the grasp and of the opened pose; false when the opened pose penetrates too deeply.
+// Penetration of the grasp and of the opened pose, with the object and (where the hand collides with
+// itself) within the hand; false when either fails the protocol at once.
 bool check_initial_penetration(Run& run, const Protocol& p, const Eigen::VectorXd& q_full, GraspResult& r) {
   run.reset();
   run.set_configuration(q_full);
-  r.grasp_penetration = run.penetration();
+  const Run::Penetration at_grasp = run.penetration();
   run.reset();
   run.set_configuration(r.q_outer);
-  r.initial_penetration = run.penetration();
+  const Run::Penetration at_start = run.penetration();
+  r.grasp_penetration = at_grasp.object;
+  r.initial_penetration = at_start.object;
+  if (p.hand_self_collision) {
+    r.grasp_self_penetration = at_grasp.self;
+    r.initial_self_penetration = at_start.self;
+  }
   r.penetration_flagged = std::max(r.grasp_penetration, r.initial_penetration) > p.flag_penetration;
   if (p.max_initial_penetration >= 0.0 && r.initial_penetration > p.max_initial_penetration) {
     r.failure = "penetration";
     return false;
   }
+  if (p.max_self_penetration >= 0.0 && std::max(at_grasp.self, at_start.self) > p.max_self_penetration) {
+    r.failure = "self_penetration";
+    return false;
+  }
   return true;
+}
+
+// The object's pose change since its start (the origin, unrotated), as the closing columns record it.
+void record_closing(const ObjectPose& closed, GraspResult& r) {
+  r.closing_displacement = closed.p_WO.norm();
+  r.closing_rotation = rotation_angle(Eigen::Quaterniond::Identity(), closed.q_WO);
 }
 
 // The paper's schedule: close once, then each force in turn; the displacement is measured from the end of
@@ -233,6 +257,7 @@ bool run_sequential(Run& run, const Protocol& p, const Eigen::VectorXd& q_full, 
   if (!run.advance(run.steps(p.closing_time), r)) return false;
   std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
   const ObjectPose closed = run.object_pose();
+  record_closing(closed, r);
   const ObjectPose reference =
       p.displacement_from_start ? ObjectPose{Eigen::Vector3d::Zero(), identity} : closed;
   bool ok = true;
@@ -296,7 +321,10 @@ bool run_per_direction(Run& run, const SimScene& scene, SimData& data, const Val
       mj_copyData(data.get(), scene.model(), data.closed());
     } else {
       if (!close_per_direction(run, p, q_full, r)) return false;
-      if (k == 0) std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
+      if (k == 0) {
+        std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
+        record_closing(run.object_pose(), r);
+      }
       if (k == 0 && directions > 1 && options.reuse_closing)
         mj_copyData(data.closed(), scene.model(), data.get());
     }

@@ -397,7 +397,11 @@ TEST(StrictClosingReuse, GivesTheSameBitsAsClosingAgainPerDirection) {
       HandModel::from_urdf(testing::shared_assets() / "hands/allegro_hand/allegro_hand_left.urdf");
   const SimObject object =
       load_sim_object((testing::shared_assets() / "objects/contactdb/spheremedium").string());
-  const SimScene scene = SimScene::build(hand, object, Protocol::strict());
+  // These placed grasps curl fingers into each other: without the self-penetration check every direction
+  // runs, which is what is compared here.
+  Protocol protocol = Protocol::strict();
+  protocol.max_self_penetration = -1.0;
+  const SimScene scene = SimScene::build(hand, object, protocol);
   const Eigen::MatrixXd Q = placed_grasps(scene, 4, 2024);
   ValidateOptions again, reuse;
   again.reuse_closing = false;

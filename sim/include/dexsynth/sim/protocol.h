@@ -80,6 +80,9 @@ struct Protocol {
       false;  ///< strict: measured from the initial pose; paper: from after closing
   double max_initial_penetration = -1.0;  ///< m; a start deeper than this fails at once; < 0 off
   double flag_penetration = 0.01;         ///< m; deeper initial penetration is flagged in the output
+  /// m; a hand penetrating itself deeper than this at the pre-grasp (q_outer) or the grasp fails at once
+  /// ("self_penetration"), as DexGraspBench's does; < 0 off. Needs hand_self_collision.
+  double max_self_penetration = -1.0;
 
   static Protocol paper();
   static Protocol strict();

@@ -5,7 +5,9 @@
 // Datasets (n grasps, F = num_full, D = number of force directions, K = num_independent):
 //   q (n x F, float64), success (n, uint8), filter_success (n, uint8), failure (n, string),
 //   displacement (n x D, m), rotation (n x D, rad; NaN where not run), final_distance (n, m),
-//   grasp_penetration, initial_penetration (n, m), penetration_flagged (n, uint8),
+//   grasp_penetration, initial_penetration, grasp_self_penetration, initial_self_penetration (n, m; self:
+//   NaN without hand self-collision), closing_displacement (n, m), closing_rotation (n, rad; the object at
+//   the end of closing, from its start), penetration_flagged (n, uint8),
 //   contacts_after_closing, links_in_contact (n, int32), diverged (n, uint8), warnings (n, string,
 //   "; "-joined), q_final (n x F, base in the object's final frame), q_outer, q_inner (n x F),
 //   closing_direction (n x K, int32: +1, -1, 0).

@@ -35,7 +35,7 @@ struct SimMassProperties {
 /// unless `mass` is given, in which case the density is mass / volume. Throws InputError when the total
 /// volume is not positive (open or inward-wound pieces) or a piece is empty.
 SimMassProperties compute_mass_properties(const std::vector<TriangleMesh>& pieces, double density,
-                                       std::optional<double> mass = std::nullopt);
+                                          std::optional<double> mass = std::nullopt);
 
 /// Mass properties of `object` (its density or mass override).
 SimMassProperties compute_mass_properties(const SimObject& object);

@@ -3,6 +3,7 @@
 // the object held and why not. A grasp that diverges, overflows MuJoCo's buffers or raises a MuJoCo
 // error is a failed grasp with its reason recorded, never an exception (STYLE.md 5 and 8).
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,8 +32,8 @@ struct GraspResult {
   bool success = false;  ///< the protocol's success
   bool filter_success =
       false;            ///< success and (paper) the object ends within max_filter_distance of its start
-  std::string failure;  ///< empty on success; else "moved", "rotated", "penetration", "diverged",
-                        ///< "buffer_full", "simulator_error", "filter_distance"
+  std::string failure;  ///< empty on success; else "moved", "rotated", "penetration", "self_penetration",
+                        ///< "diverged", "buffer_full", "simulator_error", "filter_distance"
   /// Per force direction (Protocol::directions order): object displacement (m) and rotation (rad) at the
   /// end of that direction's phase, from the protocol's reference pose; NaN when not run.
   std::vector<double> displacement, rotation;
@@ -40,8 +41,16 @@ struct GraspResult {
   double grasp_penetration = 0.0;    ///< deepest hand-object penetration at the input grasp q, m (>= 0)
   double initial_penetration = 0.0;  ///< the same at the starting configuration q_outer, m
   bool penetration_flagged = false;  ///< either exceeds Protocol::flag_penetration
-  int contacts_after_closing = 0;    ///< hand-object contact points when the closing phase ends
-  int links_in_contact = 0;          ///< distinct hand links among them
+  /// Deepest hand-hand penetration (pairs that collide in the scene) at q and at q_outer, m; NaN when the
+  /// protocol has no hand self-collision.
+  double grasp_self_penetration = std::numeric_limits<double>::quiet_NaN();
+  double initial_self_penetration = std::numeric_limits<double>::quiet_NaN();
+  /// How far the object moved and turned while the hand closed, before any force (from its start; strict:
+  /// the first direction's closing), m and rad; NaN when closing did not finish.
+  double closing_displacement = std::numeric_limits<double>::quiet_NaN();
+  double closing_rotation = std::numeric_limits<double>::quiet_NaN();
+  int contacts_after_closing = 0;  ///< hand-object contact points when the closing phase ends
+  int links_in_contact = 0;        ///< distinct hand links among them
   bool diverged = false;
   std::vector<std::string> warnings;  ///< MuJoCo warnings raised, with counts, and simulator errors
   Eigen::VectorXd q_final;            ///< post-simulation q_full, base pose in the object's final frame
