@@ -3,14 +3,16 @@
 // baseline x86-64, one double per instruction. Defined here, it takes the place of the library's for
 // MuJoCo's own calls too (they go through its PLT; libdexsynth_sim.so precedes libmujoco.so in every
 // executable's search order). Each element is still one IEEE multiply and one add, in the same order,
-// so the result is the same bits: four at a time with AVX where the CPU has it (no FMA: fused
-// multiply-adds round once and would change bits), MuJoCo's own function otherwise or when switched off
-// (set_simd_blas). Tested bit for bit against the library's function.
+// so the result is the same bits: four at a time with AVX (no FMA: fused multiply-adds round once and
+// would change bits) once engaged, MuJoCo's own function until then (fast_paths.cpp engages them after
+// its self-check). Compiled only with DEXSYNTH_MUJOCO_FASTPATHS: these definitions replace MuJoCo's by
+// merely being linked. Tested bit for bit against the library's function.
 
 #include <dlfcn.h>
 #include <immintrin.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <mutex>
@@ -19,6 +21,7 @@
 #include <mujoco/mujoco.h>
 
 #include "dexsynth/sim/collision.h"
+#include "fast_paths_internal.h"
 
 namespace dexsynth {
 namespace {
@@ -52,12 +55,19 @@ CholSolve library_chol_solve() { return library<CholSolve, kCholSolve>(); }
 // Whether [a, a + n) and [b, b + m) share an element.
 bool overlap(const mjtNum* a, long n, const mjtNum* b, long m) { return a < b + m && b < a + n; }
 
-std::atomic<bool> g_simd{true};
-// A static initialiser runs before libgcc's CPU model is set up: initialise it first.
-const bool g_has_avx = [] {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx") != 0;
-}();
+using internal::BlasFunction;
+using internal::Engage;
+
+// Off until fast_paths.cpp engages it (no static initialiser switches anything on).
+std::atomic<Engage> g_mode{Engage::kOff};
+std::array<std::atomic<long>, internal::kBlasFunctions> g_calls{};
+
+// Whether the AVX implementations are chosen, counting the call in the self-check's mode.
+inline bool simd_on(BlasFunction function) {
+  const Engage mode = g_mode.load(std::memory_order_relaxed);
+  if (mode == Engage::kCounting) g_calls[function].fetch_add(1, std::memory_order_relaxed);
+  return mode != Engage::kOff;
+}
 
 // MuJoCo's own, or a plain loop where it cannot be found: what runs without AVX or with it switched off.
 void add_to_scl_portable(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
@@ -292,26 +302,54 @@ __attribute__((target("avx"))) void solve_m2_avx(const mjModel* m, mjData* d, mj
 std::atomic<AddToScl> g_add_to_scl{add_to_scl_portable};
 std::atomic<Dot> g_dot{dot_portable};
 
-bool choose_implementations(bool on) {
-  const bool simd = on && g_has_avx && library_add_to_scl() != nullptr && library_sqr_mat_td() != nullptr &&
-                    library_dot() != nullptr && library_solve_m2() != nullptr &&
-                    library_mul_mat_vec() != nullptr && library_mul_mat_t_vec() != nullptr &&
-                    library_chol_factor() != nullptr && library_chol_solve() != nullptr;
-  g_simd = simd;
-  g_add_to_scl = simd ? add_to_scl_checked_avx : add_to_scl_portable;
-  g_dot = simd ? dot_avx : dot_portable;
-  return simd;
+void add_to_scl_counted(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
+  g_calls[internal::kAddToScl].fetch_add(1, std::memory_order_relaxed);
+  add_to_scl_checked_avx(res, vec, scl, n);
 }
-const bool g_chosen = choose_implementations(true);
+mjtNum dot_counted(const mjtNum* vec1, const mjtNum* vec2, int n) {
+  g_calls[internal::kDot].fetch_add(1, std::memory_order_relaxed);
+  return dot_avx(vec1, vec2, n);
+}
 
 }  // namespace
 
-bool set_simd_blas(bool on) { return choose_implementations(on); }
+namespace internal {
 
-// Whether the AVX implementations are chosen (the per-call test of the replaced functions).
-inline bool simd_on() { return g_simd.load(std::memory_order_relaxed) && g_has_avx; }
+bool cpu_has_avx() {
+  static const bool avx = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx") != 0;
+  }();
+  return avx;
+}
 
-bool simd_blas() { return g_simd && g_has_avx; }
+const char* missing_library_function() {
+  for (const char* name : kBlasNames)
+    if (!dlsym(RTLD_NEXT, name)) return name;
+  if (!dlsym(RTLD_NEXT, "mj_deleteModel")) return "mj_deleteModel";
+  return nullptr;
+}
+
+bool engage_simd_blas(Engage mode) {
+  if (mode != Engage::kOff && (!cpu_has_avx() || missing_library_function())) mode = Engage::kOff;
+  for (std::atomic<long>& calls : g_calls) calls.store(0, std::memory_order_relaxed);
+  g_add_to_scl = mode == Engage::kOff  ? add_to_scl_portable
+                 : mode == Engage::kOn ? add_to_scl_checked_avx
+                                       : add_to_scl_counted;
+  g_dot = mode == Engage::kOff ? dot_portable : mode == Engage::kOn ? dot_avx : dot_counted;
+  g_mode = mode;
+  return mode != Engage::kOff;
+}
+
+bool simd_blas_engaged() { return g_mode.load() != Engage::kOff; }
+
+std::array<long, kBlasFunctions> simd_blas_calls() {
+  std::array<long, kBlasFunctions> calls{};
+  for (int i = 0; i < kBlasFunctions; ++i) calls[i] = g_calls[i].load(std::memory_order_relaxed);
+  return calls;
+}
+
+}  // namespace internal
 
 void library_mju_addToScl(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) {
   library_add_to_scl()(res, vec, scl, n);
@@ -344,7 +382,7 @@ extern "C" void mju_addToScl(mjtNum* res, const mjtNum* vec, mjtNum scl, int n) 
 
 extern "C" void mju_sqrMatTD(mjtNum* res, const mjtNum* mat, const mjtNum* diag, int nr, int nc) {
   // MuJoCo never passes overlapping res and mat here (res is nc x nc scratch or efc_AR / the Hessian).
-  if (dexsynth::simd_on()) {
+  if (dexsynth::simd_on(dexsynth::internal::kSqrMatTD)) {
     dexsynth::sqr_mat_td_avx(res, mat, diag, nr, nc);
   } else {
     dexsynth::library_sqr_mat_td()(res, mat, diag, nr, nc);
@@ -357,7 +395,7 @@ extern "C" mjtNum mju_dot(const mjtNum* vec1, const mjtNum* vec2, int n) {
 
 extern "C" void mj_solveM2(const mjModel* m, mjData* d, mjtNum* x, const mjtNum* y, int n) {
   // x and y are distinct arrays in MuJoCo's one call (mj_projectConstraint: scratch from efc_J).
-  if (dexsynth::simd_on() && x != y)
+  if (dexsynth::simd_on(dexsynth::internal::kSolveM2) && x != y)
     dexsynth::solve_m2_avx(m, d, x, y, n);
   else
     dexsynth::library_solve_m2()(m, d, x, y, n);
@@ -368,25 +406,27 @@ extern "C" void mj_solveM2(const mjModel* m, mjData* d, mjtNum* x, const mjtNum*
 extern "C" void mju_mulMatVec(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int nr, int nc) {
   using namespace dexsynth;
   const bool apart = !overlap(res, nr, mat, static_cast<long>(nr) * nc) && !overlap(res, nr, vec, nc);
-  const MulMatVec function = simd_on() && apart ? mul_mat_vec_avx : library_mul_mat_vec();
+  const MulMatVec function = simd_on(internal::kMulMatVec) && apart ? mul_mat_vec_avx : library_mul_mat_vec();
   function(res, mat, vec, nr, nc);
 }
 
 extern "C" void mju_mulMatTVec(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int nr, int nc) {
   using namespace dexsynth;
   const bool apart = !overlap(res, nc, mat, static_cast<long>(nr) * nc) && !overlap(res, nc, vec, nr);
-  const MulMatVec function = simd_on() && apart ? mul_mat_t_vec_avx : library_mul_mat_t_vec();
+  const MulMatVec function =
+      simd_on(internal::kMulMatTVec) && apart ? mul_mat_t_vec_avx : library_mul_mat_t_vec();
   function(res, mat, vec, nr, nc);
 }
 
 extern "C" int mju_cholFactor(mjtNum* mat, int n, mjtNum mindiag) {
-  if (dexsynth::simd_on()) return dexsynth::chol_factor_avx(mat, n, mindiag);
+  if (dexsynth::simd_on(dexsynth::internal::kCholFactor)) return dexsynth::chol_factor_avx(mat, n, mindiag);
   return dexsynth::library_chol_factor()(mat, n, mindiag);
 }
 
 extern "C" void mju_cholSolve(mjtNum* res, const mjtNum* mat, const mjtNum* vec, int n) {
   // res may be vec (MuJoCo solves in place), not a part of mat or a shifted vec.
-  if (dexsynth::simd_on() && !dexsynth::overlap(res, n, mat, static_cast<long>(n) * n) &&
+  if (dexsynth::simd_on(dexsynth::internal::kCholSolve) &&
+      !dexsynth::overlap(res, n, mat, static_cast<long>(n) * n) &&
       (res == vec || !dexsynth::overlap(res, n, vec, n)))
     dexsynth::chol_solve_avx(res, mat, vec, n);
   else

@@ -1,3 +1,6 @@
+// Compiled only with DEXSYNTH_MUJOCO_FASTPATHS: its mj_deleteModel takes MuJoCo's place by merely being
+// linked, and the collision-table replacement is MuJoCo 2.2.2's code. fast_paths.cpp engages it after
+// its self-check.
 #include "dexsynth/sim/collision.h"
 
 #include <dlfcn.h>
@@ -16,6 +19,8 @@
 #include <ccd/ccd.h>
 #include <ccd/vec3.h>
 #include <mujoco/mujoco.h>
+
+#include "fast_paths_internal.h"
 
 // MuJoCo 2.2.2 exports its collision table (engine_collision_driver.h) but not its type.
 using CollisionFunction = int (*)(const mjModel*, const mjData*, mjContact*, int, int, mjtNum);
@@ -343,10 +348,14 @@ bool separated(const mjModel* m, const mjData* d, int g1, int g2, const HullGrap
 CollisionFunction g_mujoco_convex = nullptr;  // MuJoCo's mjc_Convex, as found in its table
 bool g_installed = false;
 std::mutex g_mutex;
+// The self-check's count of calls that reach `convex` from MuJoCo's collision driver.
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_calls{0};
 
 // mjc_Convex of 2.2.2 (single MPR contact; multi-CCD goes to MuJoCo's own): mjc_fixNormal, which
 // follows it there, changes nothing for boxes and meshes.
 int convex(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2, mjtNum margin) {
+  if (g_counting.load(std::memory_order_relaxed)) g_calls.fetch_add(1, std::memory_order_relaxed);
   if (m->opt.enableflags & mjENBL_MULTICCD) return g_mujoco_convex(m, d, con, g1, g2, margin);
   Memory& memory = t_memory;
   const ModelKey key = ModelKey::of(m);
@@ -393,16 +402,21 @@ int convex(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2, mj
   return 1;
 }
 
-bool mujoco_is_222() { return mj_version() == 222; }
-
 }  // namespace
 
-bool set_warm_started_convex_collision(bool on) {
+namespace internal {
+
+bool engage_convex_collision(Engage mode) {
   std::lock_guard<std::mutex> lock(g_mutex);
-  if (on == g_installed) return g_installed;
-  if (on) {
+  g_calls = 0;
+  g_counting = mode == Engage::kCounting;
+  if ((mode != Engage::kOff) == g_installed) return g_installed;
+  if (mode != Engage::kOff) {
     CollisionFunction box_mesh = mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_MESH];
-    if (!mujoco_is_222() || !box_mesh || box_mesh != mjCOLLISIONFUNC[mjGEOM_MESH][mjGEOM_MESH]) return false;
+    if (mj_version() != 222 || !box_mesh || box_mesh != mjCOLLISIONFUNC[mjGEOM_MESH][mjGEOM_MESH]) {
+      g_counting = false;
+      return false;
+    }
     g_mujoco_convex = box_mesh;
     mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_MESH] = convex;
     mjCOLLISIONFUNC[mjGEOM_MESH][mjGEOM_MESH] = convex;
@@ -415,10 +429,14 @@ bool set_warm_started_convex_collision(bool on) {
   return g_installed;
 }
 
-bool warm_started_convex_collision() {
+bool convex_collision_engaged() {
   std::lock_guard<std::mutex> lock(g_mutex);
   return g_installed;
 }
+
+long convex_collision_calls() { return g_calls.load(std::memory_order_relaxed); }
+
+}  // namespace internal
 
 void forget_collision_memory() { g_deleted_models.fetch_add(1, std::memory_order_release); }
 

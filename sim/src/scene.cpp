@@ -21,6 +21,7 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
 #include "dexsynth/sim/collision.h"
+#include "dexsynth/sim/fast_paths.h"
 #include "dexsynth/sim/validator.h"
 
 namespace dexsynth {
@@ -392,7 +393,19 @@ mjModel* compile(const std::string& text) {
 
 // MuJoCo 2.2.2's compiler sorts predefined pairs by body pair with an unstable sort, which scrambles the
 // geoms within a body pair; its broadphase path takes them in geom order. Puts them back in that order.
+// Only for 2.2.2, whose compiler and collision driver this was read off: another MuJoCo keeps its
+// compiler's order (said once on stderr).
 void sort_pairs_by_geom(mjModel* m) {
+  if (mjVERSION_HEADER != 222 || mj_version() != 222) {
+    static std::once_flag once;
+    std::call_once(once, [] {
+      std::fprintf(stderr,
+                   "dexsynth: MuJoCo %d (headers %d) is not 2.2.2: predefined contact pairs keep its "
+                   "compiler's order (contacts may come in another order than its broadphase's)\n",
+                   mj_version(), mjVERSION_HEADER);
+    });
+    return;
+  }
   std::vector<int> order(m->npair);
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](int a, int b) {
@@ -430,7 +443,7 @@ void install_mujoco_handlers() {
   std::call_once(once, [] {
     mju_user_error = throw_mujoco_error;
     mju_user_warning = ignore_mujoco_warning;
-    set_warm_started_convex_collision(true);
+    use_default_mujoco_fast_paths();  // the self-check, then on unless DEXSYNTH_NO_FASTPATHS
   });
 }
 

@@ -3,11 +3,14 @@
 // open hand far away, firm enclosing grasps of the demo hand, determinism across thread counts, and
 // the deep-penetration flag.
 
+#include <dlfcn.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <iostream>
 #include <numbers>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
@@ -18,6 +21,7 @@
 #include "dexsynth/kinematics/forward_kinematics.h"
 #include "dexsynth/sim/closing.h"
 #include "dexsynth/sim/collision.h"
+#include "dexsynth/sim/fast_paths.h"
 #include "dexsynth/sim/validator.h"
 #include "sim_fixtures.h"
 #include "test_support.h"
@@ -388,13 +392,118 @@ TEST(StrictClosingReuse, GivesTheSameBitsAsClosingAgainPerDirection) {
   std::cout << held << " of " << Q.rows() << " held\n";
 }
 
-// The warm-started convex collision and the AVX mju_addToScl / mju_sqrMatTD (dexsynth/sim/collision.h)
-// against MuJoCo's own: every result of
-// grasps bit for bit, on a box-and-mesh hand (Allegro) and a mesh hand (Inspire), around the mug's
-// 16 convex pieces (whose flat faces make MPR's support queries tie) and the apple. Without the
-// fallback to MuJoCo's climb on ties this differs on most grasps.
+// Puts the fast paths back as they were (after the first SimScene::build's decision) when a test that
+// switches them ends, so that DEXSYNTH_NO_FASTPATHS=1 holds for the tests after it in the process.
+class FastPathsRestored {
+ public:
+  FastPathsRestored() {
+    install_mujoco_handlers();  // what SimScene::build does first: the default decided
+    before_ = mujoco_fast_paths();
+  }
+  ~FastPathsRestored() {
+    set_simd_blas(before_.simd_blas);
+    set_warm_started_convex_collision(before_.convex_collision);
+  }
+  FastPathsRestored(const FastPathsRestored&) = delete;
+  FastPathsRestored& operator=(const FastPathsRestored&) = delete;
+
+ private:
+  MujocoFastPaths before_;
+};
+
+bool cpu_has_avx() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx") != 0;
+}
+
+// MuJoCo's functions that libdexsynth_sim.so defines again where the fast paths are compiled in.
+const std::vector<const char*> kReplacedFunctions = {"mju_addToScl",   "mju_dot",       "mju_sqrMatTD",
+                                                     "mj_solveM2",     "mju_mulMatVec", "mju_mulMatTVec",
+                                                     "mju_cholFactor", "mju_cholSolve", "mj_deleteModel"};
+
+// The file of the library whose definition of `name` this process uses.
+std::string defining_library(const char* name) {
+  void* address = dlsym(RTLD_DEFAULT, name);
+  Dl_info info{};
+  if (!address || !dladdr(address, &info) || !info.dli_fname) return "(not found)";
+  return info.dli_fname;
+}
+
+// Compiled in (DEXSYNTH_MUJOCO_FASTPATHS), the fast paths must pass the self-check and engage on this
+// machine (the AVX linear algebra where the CPU has AVX): a failure, not a skip. Not compiled in, none of
+// MuJoCo's functions may be defined outside libmujoco and nothing engages.
+TEST(MujocoFastPaths, EngageWhereCompiledInElseAbsent) {
+  FastPathsRestored restored;
+  const MujocoFastPaths on = set_mujoco_fast_paths(true);
+  if (!on.compiled_in) {
+    EXPECT_FALSE(on.simd_blas);
+    EXPECT_FALSE(on.convex_collision);
+    EXPECT_NE(on.reason.find("DEXSYNTH_MUJOCO_FASTPATHS=OFF"), std::string::npos) << on.reason;
+    for (const char* name : kReplacedFunctions)
+      EXPECT_NE(defining_library(name).find("libmujoco"), std::string::npos)
+          << name << " comes from " << defining_library(name);
+    return;
+  }
+  EXPECT_TRUE(on.checked);
+  // The self-check's evidence that MuJoCo's own calls reach the replacements.
+  for (const auto& [function, calls] : on.check_calls) std::cout << function << ": " << calls << " calls\n";
+  EXPECT_EQ(on.check_calls.size(), cpu_has_avx() ? 9u : 1u);
+  for (const auto& [function, calls] : on.check_calls) EXPECT_GT(calls, 0) << function;
+  for (const char* name : kReplacedFunctions)
+    EXPECT_NE(defining_library(name).find("libdexsynth_sim"), std::string::npos)
+        << name << " comes from " << defining_library(name);
+  EXPECT_TRUE(on.convex_collision) << on.reason;
+  if (cpu_has_avx()) {
+    EXPECT_TRUE(on.simd_blas) << on.reason;
+    EXPECT_TRUE(on.engaged());
+    EXPECT_EQ(on.reason, "");
+  } else {
+    EXPECT_FALSE(on.simd_blas);
+    EXPECT_NE(on.reason.find("AVX"), std::string::npos) << on.reason;
+  }
+  const MujocoFastPaths off = set_mujoco_fast_paths(false);
+  EXPECT_FALSE(off.simd_blas);
+  EXPECT_FALSE(off.convex_collision);
+  EXPECT_NE(off.reason.find("switched off"), std::string::npos) << off.reason;
+  EXPECT_FALSE(simd_blas());
+  EXPECT_FALSE(warm_started_convex_collision());
+}
+
+// The first SimScene::build engages the fast paths unless DEXSYNTH_NO_FASTPATHS is set (and not "0").
+TEST(MujocoFastPaths, FirstSceneFollowsDexsynthNoFastpaths) {
+  const HandModel hand = HandModel::from_urdf(testing::demo_hand_urdf());
+  const SimScene scene = SimScene::build(hand, testing::box_object({0.04, 0.04, 0.04}), Protocol::paper());
+  const MujocoFastPaths state = mujoco_fast_paths();
+  const char* value = std::getenv("DEXSYNTH_NO_FASTPATHS");
+  if (value && *value && std::string(value) != "0") {
+    EXPECT_FALSE(state.simd_blas);
+    EXPECT_FALSE(state.convex_collision);
+    // Unless a test before this one in the process switched them (and back).
+    if (state.compiled_in && !state.checked) {
+      EXPECT_NE(state.reason.find("DEXSYNTH_NO_FASTPATHS"), std::string::npos) << state.reason;
+    }
+  } else if (state.compiled_in) {
+    EXPECT_TRUE(state.convex_collision) << state.reason;
+    EXPECT_EQ(state.simd_blas, cpu_has_avx()) << state.reason;
+  } else {
+    EXPECT_FALSE(state.simd_blas || state.convex_collision);
+  }
+}
+
+// The MuJoCo fast paths (the warm-started convex collision, the AVX linear algebra: dexsynth/sim/
+// collision.h) against MuJoCo's own: every result of grasps bit for bit, on a box-and-mesh hand
+// (Allegro) and a mesh hand (Inspire), around the mug's 16 convex pieces (whose flat faces make MPR's
+// support queries tie) and the apple. Without the fallback to MuJoCo's climb on ties this differs on
+// most grasps. Not compiled in, there is nothing to compare (EngageWhereCompiledInElseAbsent).
 TEST(WarmStartedConvexCollision, GivesMuJoCosResultsBitForBit) {
-  ASSERT_TRUE(set_warm_started_convex_collision(true));
+  FastPathsRestored restored;
+  const MujocoFastPaths fast = set_mujoco_fast_paths(true);
+  if (!fast.compiled_in) {
+    EXPECT_FALSE(fast.convex_collision);
+    return;
+  }
+  ASSERT_TRUE(fast.convex_collision) << fast.reason;
+  ASSERT_EQ(fast.simd_blas, cpu_has_avx()) << fast.reason;
   const std::pair<const char*, const char*> cases[] = {
       {"hands/allegro_hand/allegro_hand_left.urdf", "mug/mug.stl"},
       {"hands/allegro_hand/allegro_hand_left.urdf", "apple/apple.stl"},
@@ -408,9 +517,9 @@ TEST(WarmStartedConvexCollision, GivesMuJoCosResultsBitForBit) {
     for (const Protocol& protocol : {Protocol::paper(), Protocol::strict()}) {
       const SimScene scene = SimScene::build(hand, object, protocol);
       const Eigen::MatrixXd Q = placed_grasps(scene, 3, 7);
-      ASSERT_FALSE(set_warm_started_convex_collision(false));  // MuJoCo's own
+      ASSERT_FALSE(set_mujoco_fast_paths(false).convex_collision);  // MuJoCo's own
       const std::vector<GraspResult> a = validate_batch(scene, Q, {}, 1);
-      ASSERT_TRUE(set_warm_started_convex_collision(true));
+      ASSERT_TRUE(set_mujoco_fast_paths(true).convex_collision);
       const std::vector<GraspResult> b = validate_batch(scene, Q, {}, 1);
       for (int g = 0; g < Q.rows(); ++g) {
         SCOPED_TRACE(std::string(urdf) + " " + name + " " + protocol.name + " grasp " + std::to_string(g));
@@ -458,10 +567,19 @@ TEST(PredefinedContactPairs, GiveTheBroadphasesResultsBitForBit) {
             0);
 }
 
+// Switches the AVX linear algebra on: it must engage where compiled in and the CPU has AVX (a failure
+// otherwise, not a skip); elsewhere the functions below are MuJoCo's own and the comparisons still run.
+void expect_simd_blas_where_available() {
+  const bool on = set_simd_blas(true);
+  const MujocoFastPaths state = mujoco_fast_paths();
+  EXPECT_EQ(on, state.compiled_in && cpu_has_avx()) << state.reason;
+}
+
 // The AVX mju_addToScl and mju_sqrMatTD against the library's own functions, bit for bit, on random
 // matrices with zeros (which MuJoCo skips), with and without the diagonal, for the sizes MuJoCo uses.
 TEST(SimdBlas, SameBitsAsTheLibrarysFunctions) {
-  if (!set_simd_blas(true)) GTEST_SKIP() << "no AVX";
+  FastPathsRestored restored;
+  expect_simd_blas_where_available();
   Random random(11);
   auto fill = [&](std::vector<double>& v) {
     for (double& x : v) x = random.uniform(0.0, 1.0) < 0.4 ? 0.0 : random.uniform(-2.0, 2.0);
@@ -496,7 +614,8 @@ TEST(SimdBlas, SameBitsAsTheLibrarysFunctions) {
 // definite matrices and of indefinite ones (pivots raised to mindiag, the rank returned), solves with
 // those factors, in place and not.
 TEST(SimdBlas, MatrixVectorAndCholeskySameBitsAsTheLibrarys) {
-  if (!set_simd_blas(true)) GTEST_SKIP() << "no AVX";
+  FastPathsRestored restored;
+  expect_simd_blas_where_available();
   Random random(13);
   auto value = [&] { return random.uniform(0.0, 1.0) < 0.3 ? 0.0 : random.uniform(-2.0, 2.0); };
   for (int trial = 0; trial < 120; ++trial) {
@@ -544,7 +663,8 @@ TEST(SimdBlas, MatrixVectorAndCholeskySameBitsAsTheLibrarys) {
 // The AVX mj_solveM2 against the library's, bit for bit, on a real hand's factorised mass matrix
 // (ShadowHand: long chains, simple and non-simple dofs) with right-hand sides holding +0 and -0.
 TEST(SimdBlas, SolveM2SameBitsAsTheLibrarys) {
-  if (!set_simd_blas(true)) GTEST_SKIP() << "no AVX";
+  FastPathsRestored restored;
+  expect_simd_blas_where_available();
   const HandModel hand =
       HandModel::from_urdf(testing::shared_assets() / "hands/shadow_hand/shadow_hand_right.urdf");
   const SimScene scene = SimScene::build(hand, testing::box_object({0.04, 0.04, 0.04}), Protocol::paper());

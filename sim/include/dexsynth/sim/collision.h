@@ -15,8 +15,11 @@
 // does. Pairs that a plane clearly separates skip MPR (which finds no penetration there either). Tested
 // bit for bit against MuJoCo's own function on real grasps (test_sim, sim_profile --compare).
 //
-// Installed by SimScene::build (process-wide, once: MuJoCo's collision table is global); only when the
-// loaded library is 2.2.2 and its table holds one function for box-mesh and mesh-mesh, as 2.2.2 does.
+// One of the MuJoCo fast paths (dexsynth/sim/fast_paths.h): compiled in only with the CMake option
+// DEXSYNTH_MUJOCO_FASTPATHS, engaged by SimScene::build's first call (process-wide: MuJoCo's collision
+// table is global) after a self-check proves that MuJoCo's collision driver calls it and that it gives
+// MuJoCo's bits; only when the loaded library is 2.2.2 and its table holds one function for box-mesh and
+// mesh-mesh, as 2.2.2 does.
 
 struct mjModel_;
 struct mjData_;
@@ -24,8 +27,8 @@ struct mjData_;
 namespace dexsynth {
 
 /// Switches the replacement on or off for the whole process (MuJoCo's table is global: do not switch
-/// while other threads simulate). Returns whether it is now on; false when `on` is asked but the loaded
-/// MuJoCo is not the 2.2.2 the replacement reproduces.
+/// while other threads simulate). Returns whether it is now on; false when `on` is asked but it is not
+/// compiled in or the self-check (run on the first such call, fast_paths.h) did not pass for it.
 bool set_warm_started_convex_collision(bool on);
 
 /// Whether the replacement is installed.
@@ -41,12 +44,13 @@ void forget_collision_memory();
 /// Hessian), mju_mulMatVec, mju_mulMatTVec, mju_cholFactor and mju_cholSolve (Newton's Cholesky) and
 /// mj_solveM2 (the projection's back-substitution) are defined in libdexsynth_sim.so (blas.cpp) and so
 /// replace the library's for MuJoCo's own calls: with AVX, every product and sum in the library's order (no
-/// fused multiply-add, which rounds once), so the same bits. On by default where the CPU has AVX; off, the
-/// library's own runs. Returns whether it is now on. Process-wide: do not switch while other threads
-/// simulate.
+/// fused multiply-add, which rounds once), so the same bits. Compiled in only with the CMake option
+/// DEXSYNTH_MUJOCO_FASTPATHS; engaged as the convex collision above (after the self-check, where the CPU
+/// has AVX); off, the library's own runs. Returns whether it is now on. Process-wide: do not switch while
+/// other threads simulate.
 bool set_simd_blas(bool on);
 bool simd_blas();
-/// The library's own functions (for tests).
+/// The library's own functions (for tests; MuJoCo's functions themselves where not compiled in).
 void library_mju_addToScl(double* res, const double* vec, double scl, int n);
 double library_mju_dot(const double* vec1, const double* vec2, int n);
 void library_mj_solveM2(const mjModel_* m, mjData_* d, double* x, const double* y, int n);
