@@ -155,7 +155,7 @@ void add_dataset_commands(CLI::App& app) {
     std::string in, out, hand, shard, keep = "filter";
     int part_size = 250, threads = 0;
     long max_per_object = 0;
-    bool all_directions = false, quiet = false, progress = false;
+    bool all_directions = false, quiet = false, progress = false, no_fast_paths = false;
     ProtocolArgs protocol;
   };
   auto f = std::make_shared<FilterArgs>();
@@ -182,7 +182,9 @@ void add_dataset_commands(CLI::App& app) {
                    "strict: test all six directions after a failure too");
   filter->add_flag("--quiet", f->quiet, "No progress line");
   filter->add_flag("--progress", f->progress, "Progress line even when stderr is not a terminal");
+  add_fast_paths_flag(filter, f->no_fast_paths);
   filter->callback([f] {
+    apply_fast_paths_flag(f->no_fast_paths);
     FilterOptions options;
     options.protocol = make_protocol(f->protocol);
     options.validate = make_validate_options(f->protocol);

@@ -11,8 +11,9 @@
 #include "commands.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/random.h"
-#include "dexsynth/sim/closing.h"
 #include "dexsynth/io/grasp_file.h"
+#include "dexsynth/sim/closing.h"
+#include "dexsynth/sim/fast_paths.h"
 #include "dexsynth/sim/render.h"
 #include "dexsynth/sim/results_file.h"
 #include "dexsynth/sim/validator.h"
@@ -76,13 +77,23 @@ ValidateOptions make_validate_options(const ProtocolArgs& args) {
   return options;
 }
 
+void add_fast_paths_flag(CLI::App* command, bool& no_fast_paths) {
+  command->add_flag("--no-fastpaths", no_fast_paths,
+                    "MuJoCo's own code instead of dexsynth's faster evaluation of its linear algebra and "
+                    "convex collision (the same results; as DEXSYNTH_NO_FASTPATHS=1)");
+}
+
+void apply_fast_paths_flag(bool no_fast_paths) {
+  if (no_fast_paths) set_mujoco_fast_paths(false);
+}
+
 void add_sim_commands(CLI::App& app) {
   // validate
   struct ValidateArgs {
     CommonArgs common;
     std::string in, out, mjcf;
     int threads = 0;
-    bool all_directions = false;
+    bool all_directions = false, no_fast_paths = false;
   };
   auto v = std::make_shared<ValidateArgs>();
   CLI::App* validate = app.add_subcommand(
@@ -100,7 +111,9 @@ void add_sim_commands(CLI::App& app) {
       "strict: test all six directions even after one fails (default: stop, as DexGraspBench)");
   validate->add_option("--mjcf", v->mjcf,
                        "Also write the generated MuJoCo scene (MJCF) here, for inspection");
+  add_fast_paths_flag(validate, v->no_fast_paths);
   validate->callback([v] {
+    apply_fast_paths_flag(v->no_fast_paths);
     const HandModel hand = HandModel::from_urdf(v->common.hand);
     const SimObject object = load_sim_object(v->common.object);
     const Protocol protocol = make_protocol(v->common.protocol);
@@ -139,7 +152,7 @@ void add_sim_commands(CLI::App& app) {
     CommonArgs common;
     std::string in, out;
     int index = 0, size = 400;
-    bool after = false;
+    bool after = false, no_fast_paths = false;
   };
   auto r = std::make_shared<RenderArgs>();
   CLI::App* render =
@@ -150,7 +163,9 @@ void add_sim_commands(CLI::App& app) {
   render->add_option("--out", r->out, "PNG file")->required();
   render->add_option("--size", r->size, "Pixels per view");
   render->add_flag("--after", r->after, "Second row: after the protocol's test (the object where it ended)");
+  add_fast_paths_flag(render, r->no_fast_paths);
   render->callback([r] {
+    apply_fast_paths_flag(r->no_fast_paths);
     const HandModel hand = HandModel::from_urdf(r->common.hand);
     const SimObject object = load_sim_object(r->common.object);
     const Protocol protocol = make_protocol(r->common.protocol);
