@@ -55,16 +55,8 @@ fs::path find_script(const std::string& name) {
                    DEXSYNTH_SOURCE_SCRIPTS + ")");
 }
 
-}  // namespace
-
-void add_dataset_commands(CLI::App& app) {
-  CLI::App* dataset = app.add_subcommand(
-      "dataset",
-      "The dataset pipeline: build N grasps per object (resumable, sharded), filter them through a "
-      "physics protocol, summarise, export");
-  dataset->require_subcommand(1);
-
-  // build
+/// `dataset build`: chunked, resumable, sharded synthesis into OUT/grasps.h5.
+void add_build_command(CLI::App* dataset) {
   struct BuildArgs {
     std::string hand, out, shard;
     std::vector<std::string> objects;
@@ -138,8 +130,10 @@ void add_dataset_commands(CLI::App& app) {
       std::cout << "\n  not merged yet: other shards have chunks to make (see " << b->out << "/log.txt)";
     std::cout << "\n";
   });
+}
 
-  // merge
+/// `dataset merge`: grasps.h5 from the chunks of a build.
+void add_merge_command(CLI::App* dataset) {
   auto merge_folder = std::make_shared<std::string>();
   CLI::App* merge = dataset->add_subcommand(
       "merge", "Write OUT/grasps.h5 from the chunks of a build (done by the build itself when it can)");
@@ -149,8 +143,10 @@ void add_dataset_commands(CLI::App& app) {
     require_input(merge_dataset(*merge_folder, &missing), "dataset merge: missing " + missing);
     std::cout << "dataset merge: -> " << (fs::path(*merge_folder) / "grasps.h5").string() << "\n";
   });
+}
 
-  // filter
+/// `dataset filter`: every grasp through a protocol, the kept ones written with their results.
+void add_filter_command(CLI::App* dataset) {
   struct FilterArgs {
     std::string in, out, hand, shard, keep = "filter";
     int part_size = 250, threads = 0;
@@ -216,8 +212,10 @@ void add_dataset_commands(CLI::App& app) {
                 << (report.tested ? 100.0 * report.kept / report.tested : 0.0) << " %) -> " << f->out;
     std::cout << "\n";
   });
+}
 
-  // stats
+/// `dataset stats`: per-object counts, diversity, energy and yield.
+void add_stats_command(CLI::App* dataset) {
   struct StatsArgs {
     std::string in, csv;
   };
@@ -237,8 +235,10 @@ void add_dataset_commands(CLI::App& app) {
       out << stats_csv(result);
     }
   });
+}
 
-  // export
+/// `dataset export`: another layout, through the installed Python script.
+void add_export_command(CLI::App* dataset) {
   struct ExportArgs {
     std::string in, out, format = "dro", robot_name, q = "q";
   };
@@ -276,6 +276,21 @@ void add_dataset_commands(CLI::App& app) {
                       std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
                       "; see its message above)");
   });
+}
+
+}  // namespace
+
+void add_dataset_commands(CLI::App& app) {
+  CLI::App* dataset = app.add_subcommand(
+      "dataset",
+      "The dataset pipeline: build N grasps per object (resumable, sharded), filter them through a "
+      "physics protocol, summarise, export");
+  dataset->require_subcommand(1);
+  add_build_command(dataset);
+  add_merge_command(dataset);
+  add_filter_command(dataset);
+  add_stats_command(dataset);
+  add_export_command(dataset);
 }
 
 }  // namespace dexsynth::cli
