@@ -84,10 +84,10 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
       "--weight", args.weights,
       "An energy term's weight as TERM=VALUE (>= 0), repeatable; terms and defaults: " + weight_defaults() +
           " (force_closure_rank: DFC's rank term, off at 0; palm_orientation, table: with "
-          "--palm-direction, --table; self_penetration, object_in_hand: with --link-penetration)");
-  command->add_flag("--link-penetration", args.link_penetration,
-                    "Also penalise self-penetration and object points inside the hand (convex hulls of the "
-                    "links' collision geometry)");
+          "--palm-direction, --table; self_penetration, object_in_hand: unless --no-link-penetration)");
+  command->add_flag("--link-penetration,!--no-link-penetration", args.link_penetration,
+                    "Penalise self-penetration and object points inside the hand (convex hulls of the links' "
+                    "collision geometry; on by default, --no-link-penetration for the earlier behaviour)");
 }
 
 SynthesisOptions make_synthesis_options(const SynthesisArgs& args) {

@@ -17,7 +17,7 @@ struct SynthesisArgs {
   std::string solver = "nlopt:LD_SLSQP", palm_direction, distance = "default", contact_file;
   int threads = 0, explore_steps = -1, candidates = 24;
   double palm_cone = 30.0, table_height = NAN;
-  bool link_penetration = false;
+  bool link_penetration = true;
   std::vector<std::string> ipopt_options, weights;
 };
 

@@ -76,8 +76,9 @@ struct SynthesisOptions {
   std::optional<PalmConstraint> palm;
   std::optional<TableConstraint> table;
   /// Also penalise self-penetration between non-adjacent links and object points inside the hand (convex
-  /// hulls of the links' collision geometry). Off by default until measured on the benchmarks.
-  bool link_penetration = false;
+  /// hulls of the links' collision geometry). On by default: grasps whose fingers cross fail the strict
+  /// test (docs/SYNTHESIS.md, "Link penetration by default").
+  bool link_penetration = true;
   /// Instead of the initialiser: start grasp i from initial_q_full[i % size] (full vectors).
   std::vector<Eigen::VectorXd> initial_q_full;
   int threads = 0;  ///< 0: TBB's default
