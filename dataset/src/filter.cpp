@@ -11,8 +11,8 @@
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
-#include "dexsynth/kinematics/hand_model.h"
 #include "dexsynth/io/hdf5_table.h"
+#include "dexsynth/kinematics/hand_model.h"
 #include "dexsynth/sim/results_file.h"
 #include "dexsynth/sim/sim_object.h"
 #include "run_folder.h"
@@ -74,20 +74,28 @@ int num_parts(const FilterInput& in, int object, int part_size) {
   return static_cast<int>((in.rows_of_object[object].size() + part_size - 1) / part_size);
 }
 
+// Every field that decides the kept rows' bytes: bound by structured bindings, so a field added to
+// FilterOptions, ValidateOptions or ControllerOptions stops this from compiling until it is written here.
 nlohmann::json settings_json(const fs::path& input, const FilterInput& in, const FilterOptions& options) {
+  const auto& [protocol, validate, keep, part_size, max_per_object, hand_urdf, shard, threads, merge] =
+      options;
+  // The input's hand below; per process; keep is applied when the parts are merged, not in them.
+  (void)hand_urdf, (void)shard, (void)threads, (void)merge, (void)keep;
+  const auto& [controller, run_all_directions, reuse_closing] = validate;
+  (void)reuse_closing;  // the same results either way (tested)
+  const auto& [min_score, max_tips_moved, overrides] = controller;
   const std::vector<double>& q = in.table.at("q").f64();
-  std::map<std::string, int> overrides(options.validate.controller.overrides.begin(),
-                                       options.validate.controller.overrides.end());
-  return {{"format", "dexsynth-filter-run 1"},
+  return {{"format", "dexsynth-filter-run 2"},
           {"input", fs::absolute(input).lexically_normal().string()},
           {"input_rows", in.rows},
           {"input_q_hash", std::to_string(fnv1a(q.data(), q.size() * sizeof(double)))},
           {"hand_urdf", in.hand_urdf},
-          {"protocol", nlohmann::json::parse(options.protocol.to_json())},
-          {"run_all_directions", options.validate.run_all_directions},
-          {"overrides", overrides},
-          {"part_size", options.part_size},
-          {"max_per_object", options.max_per_object},
+          {"protocol", nlohmann::json::parse(protocol.to_json())},
+          {"run_all_directions", run_all_directions},
+          {"controller",
+           {{"min_score", min_score}, {"max_tips_moved", max_tips_moved}, {"overrides", overrides}}},
+          {"part_size", part_size},
+          {"max_per_object", max_per_object},
           {"version", DEXSYNTH_VERSION}};
 }
 

@@ -359,6 +359,20 @@ TEST(Filter, KeepsWhatTheValidatorPassesWithItsResults) {
   const DatasetStats stats = dataset_stats(kept);
   EXPECT_EQ(stats.total.protocols.at("paper").tested, 12);
   EXPECT_EQ(stats.total.protocols.at("paper").kept, static_cast<long>(expected_rows.size()));
+
+  // A resumed filter with another controller setting would mix verdicts: refused, naming it; another --keep
+  // only merges the same parts again.
+  FilterOptions other = filter;
+  other.validate.controller.min_score = 0.5;
+  try {
+    filter_dataset(folder / "grasps.h5", folder / "kept.h5", other);
+    ADD_FAILURE() << "a filter with another controller min_score resumed the parts";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("controller.min_score"), std::string::npos) << error.what();
+  }
+  FilterOptions all = filter;
+  all.keep = KeepRows::kAll;
+  EXPECT_EQ(filter_dataset(folder / "grasps.h5", folder / "kept.h5", all).kept, 12);
 }
 
 }  // namespace
