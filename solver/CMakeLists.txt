@@ -5,5 +5,6 @@ find_package(nlohmann_json CONFIG REQUIRED)
 
 dexsynth_add_module(solver
   SOURCES src/problem.cpp src/ipopt_adapter.cpp src/nlopt_adapter.cpp src/synthesis.cpp src/options_json.cpp
+          src/ma27/dense_ma27.cpp
   PUBLIC dexsynth::energies TBB::tbb
   PRIVATE PkgConfig::IPOPT NLopt::nlopt nlohmann_json::nlohmann_json)
