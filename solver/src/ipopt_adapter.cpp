@@ -1,12 +1,14 @@
 #include <mutex>
 #include <sstream>
 
+#include <coin/HSLLoader.h>
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpSolveStatistics.hpp>
 #include <coin/IpTNLP.hpp>
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/stopwatch.h"
+#include "dexsynth/solver/dense_ma27.h"
 #include "dexsynth/solver/solvers.h"
 
 namespace dexsynth {
@@ -186,10 +188,18 @@ class DerivativeTestJournal final : public Ipopt::Journal {
   }
 };
 
-/// Debian's Ipopt solves with sequential MUMPS, whose Fortran modules keep global state: two solves at once
-/// crash it ("PB allocation in DMUMPS_LOAD_INIT", seen here). Solves are serialised; run processes
-/// (--shard, MPI) for parallel Ipopt.
+/// Sequential MUMPS keeps its state in Fortran module variables (DMUMPS_LOAD's arrays among 300 others), one
+/// copy per process: two solves at once crash it ("PB allocation in DMUMPS_LOAD_INIT"; bench/solver/
+/// ipopt_threads_repro.cpp reproduces it). MUMPS solves are serialised.
 std::mutex mumps_mutex;
+
+/// Debian's Ipopt has the HSL loader: with the four MA27 entry points set, `linear_solver ma27` calls them
+/// and never looks for libhsl.so. Set once, before the first solve that needs them.
+void install_dense_ma27() {
+  static std::once_flag once;
+  std::call_once(once,
+                 [] { LSL_setMA27(dexsynth_ma27ad, dexsynth_ma27bd, dexsynth_ma27cd, dexsynth_ma27id); });
+}
 
 }  // namespace
 
@@ -197,9 +207,17 @@ IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd&
                              const IpoptOptions& options) {
   problem.check_start(q0);
   const Eigen::VectorXd start = q0.cwiseMax(problem.lower()).cwiseMin(problem.upper());
-  // The whole life of the application: its MUMPS interface counts instances in a static to set up and
-  // tear down MUMPS' (fake) MPI.
-  std::lock_guard<std::mutex> lock(mumps_mutex);
+  const auto named = options.string_options.find("linear_solver");
+  const bool dense_ldl = named != options.string_options.end()
+                             ? named->second == "ma27"
+                             : options.linear_solver == IpoptLinearSolver::kDenseLdl;
+  // The whole life of the application: its MUMPS interface also counts instances in a plain static to set
+  // up and tear down MUMPS' (fake) MPI.
+  std::unique_lock<std::mutex> lock(mumps_mutex, std::defer_lock);
+  if (dense_ldl)
+    install_dense_ma27();
+  else
+    lock.lock();
   const Stopwatch stopwatch;
   Ipopt::SmartPtr<GraspTnlp> nlp = new GraspTnlp(problem, start, options);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -217,6 +235,10 @@ IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd&
   // The watchdog's trial steps raised the energy tenfold and were then undone: iterations for nothing.
   ipopt.SetIntegerValue("watchdog_shortened_iter_trigger", 0);
   ipopt.SetNumericValue("max_cpu_time", options.max_seconds);
+  ipopt.SetStringValue("linear_solver", dense_ldl ? "ma27" : "mumps");
+  // With ma27 Ipopt would scale the systems with HSL's MC19, which it would look for in libhsl.so; MUMPS
+  // runs unscaled by default, and so do the dense ones.
+  ipopt.SetStringValue("linear_system_scaling", "none");
   ipopt.SetStringValue("hessian_approximation",
                        options.hessian == HessianApproximation::kGaussNewton ? "exact" : "limited-memory");
   DerivativeTestJournal* journal = nullptr;

@@ -20,6 +20,8 @@ namespace {
 constexpr std::pair<HessianApproximation, const char*> kHessianNames[] = {
     {HessianApproximation::kGaussNewton, "gauss-newton"},
     {HessianApproximation::kLimitedMemory, "limited-memory"}};
+constexpr std::pair<IpoptLinearSolver, const char*> kLinearSolverNames[] = {
+    {IpoptLinearSolver::kDenseLdl, "dense-ldl"}, {IpoptLinearSolver::kMumps, "mumps"}};
 constexpr std::pair<RefinementSolver, const char*> kSolverNames[] = {
     {RefinementSolver::kIpopt, "ipopt"},
     {RefinementSolver::kNlopt, "nlopt"},
@@ -143,8 +145,8 @@ void read_explorer(const json& j, ExplorerOptions& o, const std::string& w) {
 
 json ipopt_json(const IpoptOptions& o) {
   const auto& [max_iterations, tolerance, stagnation_tolerance, stagnation_iterations, initial_barrier,
-               max_seconds, hessian, gauss_newton_damping, print_level, derivative_test, string_options,
-               numeric_options, integer_options] = o;
+               max_seconds, hessian, gauss_newton_damping, linear_solver, print_level, derivative_test,
+               string_options, numeric_options, integer_options] = o;
   return {{"max_iterations", max_iterations},
           {"tolerance", tolerance},
           {"stagnation_tolerance", stagnation_tolerance},
@@ -153,6 +155,7 @@ json ipopt_json(const IpoptOptions& o) {
           {"max_seconds", max_seconds},
           {"hessian", enum_name(hessian, kHessianNames)},
           {"gauss_newton_damping", gauss_newton_damping},
+          {"linear_solver", enum_name(linear_solver, kLinearSolverNames)},
           {"print_level", print_level},
           {"derivative_test", derivative_test},
           {"string_options", string_options},
@@ -162,8 +165,8 @@ json ipopt_json(const IpoptOptions& o) {
 
 void read_ipopt(const json& j, IpoptOptions& o, const std::string& w) {
   auto& [max_iterations, tolerance, stagnation_tolerance, stagnation_iterations, initial_barrier, max_seconds,
-         hessian, gauss_newton_damping, print_level, derivative_test, string_options, numeric_options,
-         integer_options] = o;
+         hessian, gauss_newton_damping, linear_solver, print_level, derivative_test, string_options,
+         numeric_options, integer_options] = o;
   read(j, "max_iterations", max_iterations, w);
   read(j, "tolerance", tolerance, w);
   read(j, "stagnation_tolerance", stagnation_tolerance, w);
@@ -174,6 +177,9 @@ void read_ipopt(const json& j, IpoptOptions& o, const std::string& w) {
   read(j, "hessian", hessian_name, w);
   hessian = enum_value(hessian_name, kHessianNames, w + ".hessian");
   read(j, "gauss_newton_damping", gauss_newton_damping, w);
+  std::string linear_solver_name;
+  read(j, "linear_solver", linear_solver_name, w);
+  linear_solver = enum_value(linear_solver_name, kLinearSolverNames, w + ".linear_solver");
   read(j, "print_level", print_level, w);
   read(j, "derivative_test", derivative_test, w);
   read(j, "string_options", string_options, w);

@@ -24,8 +24,8 @@ SynthesisOptions full_options() {
   return options;
 }
 
-const std::vector<std::string> kEnumeratedWords = {"ipopt", "nlopt", "explore-only", "gauss-newton",
-                                                   "limited-memory"};
+const std::vector<std::string> kEnumeratedWords = {
+    "ipopt", "nlopt", "explore-only", "gauss-newton", "limited-memory", "dense-ldl", "mumps"};
 
 bool parses(const nlohmann::json& json) {
   try {

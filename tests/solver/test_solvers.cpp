@@ -2,6 +2,8 @@
 // decrease on real hands, bad input.
 
 #include <cmath>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -82,6 +84,77 @@ TEST(Ipopt, GaussNewtonRefinementLowersTheEnergy) {
     EXPECT_GE(summary.q[i], problem.lower()[i]);
     EXPECT_LE(summary.q[i], problem.upper()[i]);
   }
+}
+
+// Many solves at once on two threads with the dense solver (no mutex) give the bits of the same solves run
+// one at a time; MUMPS solves called from two threads are serialised, not crashed.
+TEST(Ipopt, ConcurrentSolvesMatchLoneSolvesBitForBit) {
+  Fixture f;
+  std::vector<GraspProblem> problems;
+  std::vector<Eigen::VectorXd> starts;
+  for (int i = 0; i < 12; ++i) {
+    problems.emplace_back(f.energy,
+                          f.candidates.select({i % 16, (3 * i) % 16, (5 * i + 1) % 16, (7 * i) % 16}));
+    starts.push_back(start_near(f.hand, Eigen::Vector3d::Zero(), 0.03 + 0.005 * (i % 5)));
+  }
+  for (IpoptLinearSolver linear_solver : {IpoptLinearSolver::kDenseLdl, IpoptLinearSolver::kMumps}) {
+    SCOPED_TRACE(linear_solver == IpoptLinearSolver::kDenseLdl ? "dense-ldl" : "mumps");
+    IpoptOptions options;
+    options.linear_solver = linear_solver;
+    const int count = linear_solver == IpoptLinearSolver::kDenseLdl ? 12 : 4;
+    std::vector<SolveSummary> alone;
+    for (int i = 0; i < count; ++i)
+      alone.push_back(solve_with_ipopt(problems[i], starts[i], options).summary);
+    std::vector<std::vector<SolveSummary>> together(2);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 2; ++t)
+      threads.emplace_back([&, t] {
+        for (int round = 0; round < 2 * count; ++round) {
+          const int i = (round + t * count / 2) % count;
+          together[t].push_back(solve_with_ipopt(problems[i], starts[i], options).summary);
+        }
+      });
+    for (std::thread& thread : threads) thread.join();
+    for (int t = 0; t < 2; ++t)
+      for (int round = 0; round < 2 * count; ++round) {
+        const int i = (round + t * count / 2) % count;
+        const SolveSummary& summary = together[t][round];
+        EXPECT_TRUE(summary.converged) << summary.status;
+        EXPECT_EQ(summary.q, alone[i].q) << "problem " << i;
+        EXPECT_EQ(summary.iterations, alone[i].iterations) << "problem " << i;
+        EXPECT_EQ(summary.final_energy, alone[i].final_energy) << "problem " << i;
+      }
+  }
+}
+
+// The dense solver and MUMPS solve the same Newton systems to rounding: the same polishes end at energies
+// within a fraction of each other (not the same bits: the rounding differs, and a nonconvex line search
+// may then branch).
+TEST(Ipopt, DenseLdlAndMumpsReachTheSameEnergies) {
+  Fixture f;
+  for (int i = 0; i < 6; ++i) {
+    GraspProblem problem(f.energy, f.candidates.select({i, (3 * i) % 16, (5 * i + 1) % 16, (7 * i) % 16}));
+    const Eigen::VectorXd start = start_near(f.hand, Eigen::Vector3d::Zero(), 0.04);
+    IpoptOptions options;
+    const SolveSummary dense = solve_with_ipopt(problem, start, options).summary;
+    options.linear_solver = IpoptLinearSolver::kMumps;
+    const SolveSummary mumps = solve_with_ipopt(problem, start, options).summary;
+    EXPECT_TRUE(dense.converged && mumps.converged) << dense.status << " " << mumps.status;
+    EXPECT_NEAR(dense.final_energy, mumps.final_energy, 0.05 * mumps.final_energy + 1e-6) << "problem " << i;
+  }
+}
+
+TEST(Ipopt, LinearSolverCanBeNamedAsAnIpoptOption) {
+  Fixture f;
+  GraspProblem problem(f.energy, f.candidates.select({0, 0, 0, 0}));
+  const Eigen::VectorXd start = start_near(f.hand, Eigen::Vector3d::Zero(), 0.05);
+  IpoptOptions by_field, by_name;
+  by_field.linear_solver = IpoptLinearSolver::kMumps;
+  by_name.string_options["linear_solver"] = "mumps";
+  EXPECT_EQ(solve_with_ipopt(problem, start, by_field).summary.q,
+            solve_with_ipopt(problem, start, by_name).summary.q);
+  by_name.string_options["linear_solver"] = "ma27";  // the dense solver: Ipopt knows it by MA27's name
+  EXPECT_EQ(solve_with_ipopt(problem, start).summary.q, solve_with_ipopt(problem, start, by_name).summary.q);
 }
 
 TEST(Nlopt, LbfgsAndSlsqpLowerTheEnergy) {

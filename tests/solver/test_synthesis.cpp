@@ -200,6 +200,25 @@ TEST(Synthesis, SameSeedSameGraspsWhateverTheThreadCount) {
   EXPECT_NE(synthesize(hand, object, options).grasps[0].q_full, one.grasps[0].q_full);
 }
 
+// Ipopt polishes run in parallel with the dense solver: the grasps are the same bits on 1 and 2 threads.
+TEST(Synthesis, IpoptGraspsAreTheSameWhateverTheThreadCount) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const CentredSphere sphere;
+  SynthesisOptions options;
+  options.num_grasps = 8;
+  options.seed = 5;
+  options.solver = RefinementSolver::kIpopt;
+  options.threads = 1;
+  const SynthesisResult one = synthesize(hand, sphere.object, options);
+  options.threads = 2;
+  const SynthesisResult two = synthesize(hand, sphere.object, options);
+  for (int i = 0; i < options.num_grasps; ++i) {
+    EXPECT_EQ(one.grasps[i].q_full, two.grasps[i].q_full) << i;
+    EXPECT_EQ(one.grasps[i].terms, two.grasps[i].terms) << i;
+    EXPECT_EQ(one.grasps[i].summary.iterations, two.grasps[i].summary.iterations) << i;
+  }
+}
+
 TEST(Synthesis, PalmConeHolds) {
   const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
   const CentredSphere sphere;

@@ -17,6 +17,15 @@ enum class HessianApproximation {
   kLimitedMemory,  ///< Ipopt's L-BFGS (hessian_approximation = limited-memory)
 };
 
+enum class IpoptLinearSolver {
+  /// dexsynth's dense Bunch-Kaufman LDL^T behind MA27's interface (dense_ma27.h), handed to Ipopt's HSL
+  /// loader (Ipopt `linear_solver ma27`): re-entrant, so solves run in parallel.
+  kDenseLdl,
+  /// Debian's sequential MUMPS (Ipopt `linear_solver mumps`): its Fortran module state is global, so solves
+  /// are serialised by a mutex (docs/SYNTHESIS.md, "Ipopt in parallel").
+  kMumps,
+};
+
 struct IpoptOptions {
   int max_iterations = 100;
   double tolerance = 1e-6;  ///< Ipopt `tol`
@@ -34,6 +43,8 @@ struct IpoptOptions {
       60.0;  ///< Ipopt `max_cpu_time`: a safety net only (a time limit makes results machine-dependent)
   HessianApproximation hessian = HessianApproximation::kGaussNewton;
   double gauss_newton_damping = 1e-6;  ///< relative to the largest diagonal entry of 2 J^T J
+  /// An Ipopt string option "linear_solver" overrides it (and "ma27" then means kDenseLdl).
+  IpoptLinearSolver linear_solver = IpoptLinearSolver::kDenseLdl;
   int print_level = 0;
   bool derivative_test = false;  ///< run Ipopt's first-order derivative checker and report its verdict
   /// Passed straight to Ipopt (they override the fields above).
@@ -48,8 +59,8 @@ struct IpoptReport {
   int derivative_test_errors = -1;
 };
 
-/// Refines q0 (independent coordinates; clamped into the bounds) with Ipopt. Thread-safe, but solves are
-/// serialised: Debian's Ipopt uses sequential MUMPS, which is not re-entrant.
+/// Refines q0 (independent coordinates; clamped into the bounds) with Ipopt. Thread-safe; solves run at once
+/// with IpoptLinearSolver::kDenseLdl and are serialised with kMumps (sequential MUMPS is not re-entrant).
 IpoptReport solve_with_ipopt(const GraspProblem& problem, const Eigen::VectorXd& q0,
                              const IpoptOptions& options = {});
 
