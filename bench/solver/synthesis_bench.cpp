@@ -1,5 +1,6 @@
 // Grasp synthesis throughput and quality per refinement solver, on real hands and a real object, one
-// thread. Counters: grasps per second, median energy, median max contact distance and penetration (mm).
+// thread unless the name ends in _threads_N (those count grasps per second of wall time). Counters: grasps
+// per second, median energy, median max contact distance and penetration (mm), median polish CPU ms.
 
 #include <algorithm>
 #include <map>
@@ -45,11 +46,13 @@ double median(std::vector<double> values) {
 }
 
 void run(benchmark::State& state, const std::string& hand_path, RefinementSolver solver,
-         const std::string& algorithm, int explore_steps, bool link_penetration = false) {
+         const std::string& algorithm, int explore_steps, bool link_penetration = false,
+         IpoptLinearSolver linear_solver = IpoptLinearSolver::kDenseLdl, int threads = 1) {
   const Scene& s = scene(hand_path);
   SynthesisOptions options;
   options.num_grasps = 16;
-  options.threads = 1;
+  options.threads = threads;
+  options.ipopt.linear_solver = linear_solver;
   options.solver = solver;
   options.nlopt.algorithm = algorithm;
   options.explorer.steps = explore_steps;
@@ -90,6 +93,9 @@ BENCHMARK_CAPTURE(run, allegro_lbfgs, kAllegro, RefinementSolver::kNlopt, "LD_LB
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, allegro_ipopt, kAllegro, RefinementSolver::kIpopt, "", 200)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, allegro_ipopt_mumps, kAllegro, RefinementSolver::kIpopt, "", 200, false,
+                  IpoptLinearSolver::kMumps)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, allegro_explore_only_200, kAllegro, RefinementSolver::kExploreOnly, "", 200)
     ->Unit(benchmark::kMillisecond);
 // The DexGraspNet-style baseline: annealing alone, run ten times longer.
@@ -103,6 +109,9 @@ BENCHMARK_CAPTURE(run, barrett_slsqp_link_penetration, "barrett_hand/bhand_model
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, barrett_ipopt, "barrett_hand/bhand_model.urdf", RefinementSolver::kIpopt, "", 200)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, barrett_ipopt_mumps, "barrett_hand/bhand_model.urdf", RefinementSolver::kIpopt, "",
+                  200, false, IpoptLinearSolver::kMumps)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, shadow_slsqp, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kNlopt,
                   "LD_SLSQP", 200)
     ->Unit(benchmark::kMillisecond);
@@ -110,6 +119,9 @@ BENCHMARK_CAPTURE(run, shadow_slsqp_link_penetration, "shadow_hand/shadow_hand_r
                   RefinementSolver::kNlopt, "LD_SLSQP", 200, true)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, shadow_ipopt, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, shadow_ipopt_mumps, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kIpopt, "",
+                  200, false, IpoptLinearSolver::kMumps)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_slsqp, "leap_hand/leap_hand_right.urdf", RefinementSolver::kNlopt, "LD_SLSQP",
                   200)
@@ -119,6 +131,21 @@ BENCHMARK_CAPTURE(run, leap_slsqp_link_penetration, "leap_hand/leap_hand_right.u
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_ipopt, "leap_hand/leap_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, leap_ipopt_mumps, "leap_hand/leap_hand_right.urdf", RefinementSolver::kIpopt, "", 200,
+                  false, IpoptLinearSolver::kMumps)
+    ->Unit(benchmark::kMillisecond);
+
+// Scaling: the same 16 grasps on 1 and 2 threads, per second of wall time (issue 19).
+#define DEXSYNTH_SCALING(name, solver, algorithm, linear_solver)                                      \
+  BENCHMARK_CAPTURE(run, name##_threads_1, kAllegro, solver, algorithm, 200, false, linear_solver, 1) \
+      ->Unit(benchmark::kMillisecond)                                                                 \
+      ->UseRealTime();                                                                                \
+  BENCHMARK_CAPTURE(run, name##_threads_2, kAllegro, solver, algorithm, 200, false, linear_solver, 2) \
+      ->Unit(benchmark::kMillisecond)                                                                 \
+      ->UseRealTime()
+DEXSYNTH_SCALING(allegro_slsqp, RefinementSolver::kNlopt, "LD_SLSQP", IpoptLinearSolver::kDenseLdl);
+DEXSYNTH_SCALING(allegro_ipopt, RefinementSolver::kIpopt, "", IpoptLinearSolver::kDenseLdl);
+DEXSYNTH_SCALING(allegro_ipopt_mumps, RefinementSolver::kIpopt, "", IpoptLinearSolver::kMumps);
 
 }  // namespace
 }  // namespace dexsynth::bench
