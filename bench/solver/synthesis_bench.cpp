@@ -92,10 +92,12 @@ BENCHMARK_CAPTURE(run, allegro_slsqp_link_penetration, kAllegro, RefinementSolve
 BENCHMARK_CAPTURE(run, allegro_lbfgs, kAllegro, RefinementSolver::kNlopt, "LD_LBFGS", 200)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, allegro_ipopt, kAllegro, RefinementSolver::kIpopt, "", 200)
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(4);
 BENCHMARK_CAPTURE(run, allegro_ipopt_mumps, kAllegro, RefinementSolver::kIpopt, "", 200, false,
                   IpoptLinearSolver::kMumps)
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(4);
 BENCHMARK_CAPTURE(run, allegro_explore_only_200, kAllegro, RefinementSolver::kExploreOnly, "", 200)
     ->Unit(benchmark::kMillisecond);
 // The DexGraspNet-style baseline: annealing alone, run ten times longer.
@@ -108,10 +110,12 @@ BENCHMARK_CAPTURE(run, barrett_slsqp_link_penetration, "barrett_hand/bhand_model
                   RefinementSolver::kNlopt, "LD_SLSQP", 200, true)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, barrett_ipopt, "barrett_hand/bhand_model.urdf", RefinementSolver::kIpopt, "", 200)
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(4);
 BENCHMARK_CAPTURE(run, barrett_ipopt_mumps, "barrett_hand/bhand_model.urdf", RefinementSolver::kIpopt, "",
                   200, false, IpoptLinearSolver::kMumps)
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(4);
 BENCHMARK_CAPTURE(run, shadow_slsqp, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kNlopt,
                   "LD_SLSQP", 200)
     ->Unit(benchmark::kMillisecond);
@@ -119,10 +123,12 @@ BENCHMARK_CAPTURE(run, shadow_slsqp_link_penetration, "shadow_hand/shadow_hand_r
                   RefinementSolver::kNlopt, "LD_SLSQP", 200, true)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, shadow_ipopt, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(4);
 BENCHMARK_CAPTURE(run, shadow_ipopt_mumps, "shadow_hand/shadow_hand_right.urdf", RefinementSolver::kIpopt, "",
                   200, false, IpoptLinearSolver::kMumps)
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(4);
 BENCHMARK_CAPTURE(run, leap_slsqp, "leap_hand/leap_hand_right.urdf", RefinementSolver::kNlopt, "LD_SLSQP",
                   200)
     ->Unit(benchmark::kMillisecond);
@@ -130,18 +136,24 @@ BENCHMARK_CAPTURE(run, leap_slsqp_link_penetration, "leap_hand/leap_hand_right.u
                   RefinementSolver::kNlopt, "LD_SLSQP", 200, true)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_ipopt, "leap_hand/leap_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(4);
 BENCHMARK_CAPTURE(run, leap_ipopt_mumps, "leap_hand/leap_hand_right.urdf", RefinementSolver::kIpopt, "", 200,
                   false, IpoptLinearSolver::kMumps)
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(4);
 
-// Scaling: the same 16 grasps on 1 and 2 threads, per second of wall time (issue 19).
+// Scaling: the same 4 x 16 grasps on 1 and 2 threads, per second of wall time (issue 19). Ipopt's rows run a
+// fixed 4 iterations (seeds 0 to 3), so that the dense and MUMPS rows and both thread counts polish the
+// same grasps.
 #define DEXSYNTH_SCALING(name, solver, algorithm, linear_solver)                                      \
   BENCHMARK_CAPTURE(run, name##_threads_1, kAllegro, solver, algorithm, 200, false, linear_solver, 1) \
       ->Unit(benchmark::kMillisecond)                                                                 \
+      ->Iterations(4)                                                                                 \
       ->UseRealTime();                                                                                \
   BENCHMARK_CAPTURE(run, name##_threads_2, kAllegro, solver, algorithm, 200, false, linear_solver, 2) \
       ->Unit(benchmark::kMillisecond)                                                                 \
+      ->Iterations(4)                                                                                 \
       ->UseRealTime()
 DEXSYNTH_SCALING(allegro_slsqp, RefinementSolver::kNlopt, "LD_SLSQP", IpoptLinearSolver::kDenseLdl);
 DEXSYNTH_SCALING(allegro_ipopt, RefinementSolver::kIpopt, "", IpoptLinearSolver::kDenseLdl);
