@@ -257,7 +257,7 @@ TEST(Build, ResumeRefusesAnySynthesisOptionChangedAlone) {
           return false;
         }
       },
-      {"ipopt", "nlopt", "explore-only", "gauss-newton", "limited-memory"});
+      {"ipopt", "nlopt", "explore-only", "gauss-newton", "limited-memory", "dense-ldl", "mumps"});
   EXPECT_EQ(refused, static_cast<int>(original.flatten().size()));
 }
 
