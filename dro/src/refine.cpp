@@ -252,15 +252,7 @@ RefinedGrasp Refiner::run(const RefineInput& input, const Recovery& recovery,
   grasp.summary.final_terms = current.term_values;
   grasp.summary.final_energy = current.value;
   grasp.summary.q = q;
-  forward_kinematics(hand, data, grasp.q_full);
-  for (const LinkPoint& contact : contacts)
-    grasp.max_contact_distance = std::max(
-        grasp.max_contact_distance,
-        std::abs(object.field.signed_distance(data.X_WL[contact.link] * contact.p_L, nullptr, nullptr)));
-  const Points3 posed = posed_point_cloud(hand, data);
-  for (int k = 0; k < posed.rows(); ++k)
-    grasp.max_penetration = std::max(
-        grasp.max_penetration, -object.field.signed_distance(posed.row(k).transpose(), nullptr, nullptr));
+  measure_contact_gap_and_penetration(hand, object.field, contacts, data, grasp);
   return out;
 }
 

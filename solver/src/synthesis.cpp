@@ -115,6 +115,22 @@ void check_options(const HandModel& hand, const SynthesisObject& object, const S
 
 }  // namespace
 
+void measure_contact_gap_and_penetration(const HandModel& hand, const ObjectField& field,
+                                         const std::vector<LinkPoint>& contacts, HandData& data,
+                                         SynthesizedGrasp& grasp) {
+  forward_kinematics(hand, data, grasp.q_full);
+  grasp.max_contact_distance = 0.0;
+  for (const LinkPoint& contact : contacts)
+    grasp.max_contact_distance =
+        std::max(grasp.max_contact_distance,
+                 std::abs(field.signed_distance(data.X_WL[contact.link] * contact.p_L, nullptr, nullptr)));
+  grasp.max_penetration = 0.0;
+  const Points3 cloud = posed_point_cloud(hand, data);
+  for (int k = 0; k < cloud.rows(); ++k)
+    grasp.max_penetration =
+        std::max(grasp.max_penetration, -field.signed_distance(cloud.row(k).transpose(), nullptr, nullptr));
+}
+
 Eigen::VectorXd with_base_pose(const HandModel& hand, const Eigen::Isometry3d& X_WB, Eigen::VectorXd q) {
   // X_WB = Trans(x, y, z) Rx(roll) Ry(pitch) Rz(yaw): Eigen's XYZ Euler angles are exactly these.
   const Eigen::Vector3d angles = X_WB.linear().eulerAngles(0, 1, 2);
@@ -261,15 +277,7 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     grasp.q_full = hand.full_from_independent(q);
     grasp.energy = current.value;
     grasp.terms = current.term_values;
-    forward_kinematics(hand, data, grasp.q_full);
-    for (const LinkPoint& contact : contacts)
-      grasp.max_contact_distance = std::max(
-          grasp.max_contact_distance,
-          std::abs(object.field.signed_distance(data.X_WL[contact.link] * contact.p_L, nullptr, nullptr)));
-    const Points3 cloud = posed_point_cloud(hand, data);
-    for (int k = 0; k < cloud.rows(); ++k)
-      grasp.max_penetration = std::max(
-          grasp.max_penetration, -object.field.signed_distance(cloud.row(k).transpose(), nullptr, nullptr));
+    measure_contact_gap_and_penetration(hand, object.field, contacts, data, grasp);
     if (progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
       progress(++finished, options.num_grasps);

@@ -115,6 +115,12 @@ Eigen::VectorXd initial_configuration(const HandModel& hand, const PalmFrame& pa
                                       const SynthesisObject& object, const SynthesisOptions& options,
                                       Random& random);
 
+/// Sets grasp.max_contact_distance (max |phi| over `contacts`) and grasp.max_penetration (deepest point of
+/// the hand's point cloud inside the object, >= 0) at grasp.q_full; `data` receives its forward kinematics.
+void measure_contact_gap_and_penetration(const HandModel& hand, const ObjectField& field,
+                                         const std::vector<LinkPoint>& contacts, HandData& data,
+                                         SynthesizedGrasp& grasp);
+
 /// Independent q whose base pose is X_WB with the given finger joints (q's virtual part replaced).
 Eigen::VectorXd with_base_pose(const HandModel& hand, const Eigen::Isometry3d& X_WB, Eigen::VectorXd q);
 
