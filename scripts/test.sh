@@ -25,7 +25,8 @@ cd "$root/build"
 expected="$root/tests/expected_tests.txt"
 # GoogleTest lists are cached per binary: list again in this environment (DEXSYNTH_ASSETS).
 find "$root/build/tests" -name '*\[[0-9]*\]_tests.cmake' -delete
-found=$(ctest -N | sed -n 's/^ *Test *#[0-9]*: *//p' | sort)
+# Names only: a parameterised test's listing ends in "# GetParam() = ..." with paths of this checkout.
+found=$(ctest -N | sed -n 's/^ *Test *#[0-9]*: *//p' | sed 's/ *# GetParam() = .*$//' | sort)
 if $update_list; then
   echo "$found" > "$expected"
   echo "test.sh: $(echo "$found" | wc -l) test names written to tests/expected_tests.txt"
