@@ -87,6 +87,19 @@ Protocol Protocol::preset(const std::string& name) {
 }
 
 std::string Protocol::to_json() const {
+  // Every field bound by name: one added to Protocol stops this from compiling until it is written below
+  // (the JSON is what result files record and a resumed filter compares).
+  [[maybe_unused]] const auto& [name_, timestep_, substeps_, gravity_, integrator_, cone_, condim_, friction_,
+                                torsional_friction_, rolling_friction_, impratio_, noslip_iterations_,
+                                solver_iterations_, tolerance_, hand_solref_, hand_solimp_, object_solref_,
+                                object_solimp_, hand_self_collision_, finger_stiffness_, finger_damping_,
+                                armature_, base_hold_, base_stiffness_, base_damping_, rigid_wrist_, density_,
+                                object_mass_, outer_fraction_, inner_fraction_, schedule_, closing_time_,
+                                pregrasp_to_grasp_time_, grasp_to_squeeze_time_, interpolation_points_,
+                                force_acceleration_, force_time_, check_interval_, directions_,
+                                max_displacement_, max_rotation_, max_filter_distance_,
+                                displacement_from_start_, max_initial_penetration_, flag_penetration_,
+                                max_self_penetration_] = *this;
   nlohmann::ordered_json j;
   j["name"] = name;
   j["simulator"] = "MuJoCo 2.2.2";
