@@ -9,44 +9,36 @@
 
 #include <benchmark/benchmark.h>
 
-#include "bench_support.h"
+#include "apple_scene.h"
 #include "dexsynth/dro/refine.h"
-#include "dexsynth/energies/object_model_field.h"
-#include "dexsynth/geometry/object_model.h"
 
 namespace dexsynth::bench {
 namespace {
 
+// The hand's apple scene with D(R,O) inputs: exact matrices of 16 synthesised grasps with 2 mm noise.
 struct Scene {
-  HandModel hand;
-  ObjectModel object;
-  std::unique_ptr<ObjectModelField> field;
-  SurfaceSamples surface;
+  const AppleScene& apple;
   std::vector<dro::RefineInput> inputs;
-  SynthesisObject view() const { return {*field, surface}; }
+  const HandModel& hand() const { return apple.hand; }
+  SynthesisObject view() const { return apple.view(); }
 };
 
 const Scene& scene(const std::string& hand_path) {
   static std::map<std::string, std::unique_ptr<Scene>> cache;
   auto& entry = cache[hand_path];
   if (!entry) {
-    const auto assets = shared_assets();
-    entry = std::unique_ptr<Scene>(
-        new Scene{HandModel::from_urdf(assets / "hands" / hand_path),
-                  ObjectModel::from_mesh_file(assets / "objects/contactdb/apple/apple.stl"),
-                  nullptr,
-                  {},
-                  {}});
-    entry->field = std::make_unique<ObjectModelField>(entry->object, DistanceMode::kCached);
+    const AppleScene& apple = apple_scene(hand_path);
+    entry = std::unique_ptr<Scene>(new Scene{apple, {}});
+    // The clouds continue the stream that drew the scene's surface samples.
     Random random(1);
-    entry->surface = entry->object.sample_surface(4096, random);
+    apple.object.sample_surface(4096, random);
     SynthesisOptions options;
     options.num_grasps = 16;
     options.seed = 11;
-    const SynthesisResult grasps = synthesize(entry->hand, entry->view(), options);
+    const SynthesisResult grasps = synthesize(apple.hand, apple.view(), options);
     for (const SynthesizedGrasp& grasp : grasps.grasps) {
-      const Points3 cloud = entry->object.sample_surface(512, random).points;
-      Eigen::MatrixXd D = dro::exact_matrix(entry->hand, grasp.q_full, cloud);
+      const Points3 cloud = apple.object.sample_surface(512, random).points;
+      Eigen::MatrixXd D = dro::exact_matrix(apple.hand, grasp.q_full, cloud);
       for (Eigen::Index i = 0; i < D.size(); ++i)
         D.data()[i] = std::max(0.0, D.data()[i] + 0.002 * random.normal());
       entry->inputs.push_back(dro::RefineInput::matrix(D, cloud));
@@ -63,7 +55,7 @@ void recover(benchmark::State& state, const std::string& hand_path, dro::Multila
   for (auto _ : state) {
     const dro::RefineInput& input = s.inputs[i++ % s.inputs.size()];
     const dro::Recovery recovery =
-        dro::recover_pose(s.hand, dro::multilaterate(input.distances, input.object_W, options));
+        dro::recover_pose(s.hand(), dro::multilaterate(input.distances, input.object_W, options));
     benchmark::DoNotOptimize(recovery.q_full.data());
   }
 }
@@ -88,7 +80,7 @@ void refine_grasps(benchmark::State& state, const std::string& hand_path, dro::M
   options.synthesis.threads = 1;
   std::vector<double> gaps;
   for (auto _ : state) {
-    const dro::RefineResult result = dro::refine_batch(s.hand, s.view(), s.inputs, options);
+    const dro::RefineResult result = dro::refine_batch(s.hand(), s.view(), s.inputs, options);
     for (const dro::RefinedGrasp& g : result.grasps) gaps.push_back(1000 * g.grasp.max_contact_distance);
   }
   std::sort(gaps.begin(), gaps.end());
@@ -104,7 +96,7 @@ void refine_one(benchmark::State& state, const std::string& hand_path) {
   const Scene& s = scene(hand_path);
   size_t i = 0;
   for (auto _ : state) {
-    const dro::RefinedGrasp g = dro::refine(s.hand, s.view(), s.inputs[i++ % s.inputs.size()]);
+    const dro::RefinedGrasp g = dro::refine(s.hand(), s.view(), s.inputs[i++ % s.inputs.size()]);
     benchmark::DoNotOptimize(g.grasp.q_full.data());
   }
 }
@@ -118,7 +110,7 @@ void synthesize_one(benchmark::State& state, const std::string& hand_path) {
   std::uint64_t seed = 100;
   for (auto _ : state) {
     options.seed = seed++;
-    const SynthesisResult result = synthesize(s.hand, s.view(), options);
+    const SynthesisResult result = synthesize(s.hand(), s.view(), options);
     benchmark::DoNotOptimize(result.grasps[0].q_full.data());
   }
 }

@@ -8,37 +8,12 @@
 
 #include <benchmark/benchmark.h>
 
-#include "bench_support.h"
-#include "dexsynth/energies/object_model_field.h"
-#include "dexsynth/geometry/object_model.h"
-#include "dexsynth/solver/synthesis.h"
+#include "apple_scene.h"
 
 namespace dexsynth::bench {
 namespace {
 
-struct Scene {
-  HandModel hand;
-  ObjectModel object;
-  std::unique_ptr<ObjectModelField> field;
-  SurfaceSamples surface;
-};
-
-const Scene& scene(const std::string& hand_path) {
-  static std::map<std::string, std::unique_ptr<Scene>> cache;
-  auto& entry = cache[hand_path];
-  if (!entry) {
-    const auto assets = shared_assets();
-    entry = std::unique_ptr<Scene>(
-        new Scene{HandModel::from_urdf(assets / "hands" / hand_path),
-                  ObjectModel::from_mesh_file(assets / "objects/contactdb/apple/apple.stl"),
-                  nullptr,
-                  {}});
-    entry->field = std::make_unique<ObjectModelField>(entry->object, DistanceMode::kCached);
-    Random random(1);
-    entry->surface = entry->object.sample_surface(4096, random);
-  }
-  return *entry;
-}
+const AppleScene& scene(const std::string& hand_path) { return apple_scene(hand_path); }
 
 double median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
@@ -48,7 +23,7 @@ double median(std::vector<double> values) {
 void run(benchmark::State& state, const std::string& hand_path, RefinementSolver solver,
          const std::string& algorithm, int explore_steps, bool link_penetration = false,
          IpoptLinearSolver linear_solver = IpoptLinearSolver::kDenseLdl, int threads = 1) {
-  const Scene& s = scene(hand_path);
+  const AppleScene& s = scene(hand_path);
   SynthesisOptions options;
   options.num_grasps = 16;
   options.threads = threads;
