@@ -20,7 +20,7 @@
 #include "dexsynth/dataset/synthesis_table.h"
 #include "dexsynth/kinematics/hand_model.h"
 #include "dexsynth/sim/sim_object.h"
-#include "support/json_fields.h"
+#include "support/synthesis_option_fields.h"
 #include "test_support.h"
 
 namespace dexsynth {
@@ -233,9 +233,8 @@ TEST(Build, ResumeRefusesAnySynthesisOptionChangedAlone) {
   ASSERT_TRUE(build_dataset(options, folder).merged);
   const nlohmann::json original = nlohmann::json::parse(synthesis_options_json(options.synthesis));
   int refused = 0;
-  testing::for_each_changed_field(
-      original,
-      [&](const std::string& pointer, const nlohmann::json& changed) {
+  testing::for_each_changed_synthesis_option(
+      original, [&](const std::string& pointer, const nlohmann::json& changed) {
         SCOPED_TRACE(pointer);
         BuildOptions other = options;
         other.synthesis = synthesis_options_from_json(changed.dump());
@@ -248,16 +247,7 @@ TEST(Build, ResumeRefusesAnySynthesisOptionChangedAlone) {
           EXPECT_NE(std::string(error.what()).find(field), std::string::npos) << error.what();
           ++refused;
         }
-      },
-      [](const nlohmann::json& json) {
-        try {
-          synthesis_options_from_json(json.dump());
-          return true;
-        } catch (const InputError&) {
-          return false;
-        }
-      },
-      {"ipopt", "nlopt", "explore-only", "gauss-newton", "limited-memory", "dense-ldl", "mumps"});
+      });
   EXPECT_EQ(refused, static_cast<int>(original.flatten().size()));
 }
 

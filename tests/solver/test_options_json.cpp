@@ -6,7 +6,7 @@
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/solver/options_json.h"
-#include "support/json_fields.h"
+#include "support/synthesis_option_fields.h"
 
 namespace dexsynth {
 namespace {
@@ -22,18 +22,6 @@ SynthesisOptions full_options() {
   options.initial_q_full = {Eigen::VectorXd::LinSpaced(4, 0.0, 0.3)};
   options.contact_file = "contacts.json";
   return options;
-}
-
-const std::vector<std::string> kEnumeratedWords = {
-    "ipopt", "nlopt", "explore-only", "gauss-newton", "limited-memory", "dense-ldl", "mumps"};
-
-bool parses(const nlohmann::json& json) {
-  try {
-    synthesis_options_from_json(json.dump());
-    return true;
-  } catch (const InputError&) {
-    return false;
-  }
 }
 
 TEST(OptionsJson, RoundTripIsExact) {
@@ -54,17 +42,15 @@ TEST(OptionsJson, RoundTripIsExact) {
 TEST(OptionsJson, EveryFieldChangedAloneIsReadBack) {
   const nlohmann::json original = nlohmann::json::parse(synthesis_options_json(full_options()));
   int fields = 0;
-  testing::for_each_changed_field(
-      original,
-      [&](const std::string& pointer, const nlohmann::json& changed) {
+  testing::for_each_changed_synthesis_option(
+      original, [&](const std::string& pointer, const nlohmann::json& changed) {
         SCOPED_TRACE(pointer);
         const nlohmann::json read =
             nlohmann::json::parse(synthesis_options_json(synthesis_options_from_json(changed.dump())));
         EXPECT_EQ(read, changed);
         EXPECT_NE(read, original);
         ++fields;
-      },
-      parses, kEnumeratedWords);
+      });
   // Ipopt's Hessian choice and damping and NLopt's tolerances and time limit among them.
   for (const char* pointer :
        {"/ipopt/hessian", "/ipopt/gauss_newton_damping", "/ipopt/max_seconds", "/nlopt/relative_x_tolerance",
