@@ -38,7 +38,7 @@ struct Refiner {
   const SynthesisObject& object;
   const RefineOptions& options;
   PalmFrame palm;
-  std::unique_ptr<HandCollisionModel> collision;
+  std::shared_ptr<const HandCollisionModel> collision;
   Points3 object_points;
   ContactCandidates candidates;
 };

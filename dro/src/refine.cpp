@@ -61,7 +61,7 @@ Refiner::Refiner(const HandModel& hand_in, const SynthesisObject& object_in, con
   require_input(!hand.finger_tips().empty(), "refine: hand '" + hand.name() + "' has no fingertips");
   if (synthesis.solver == RefinementSolver::kNlopt) check_nlopt_algorithm(synthesis.nlopt.algorithm);
   if (synthesis.link_penetration) {
-    collision = std::make_unique<HandCollisionModel>(hand);
+    collision = HandCollisionModel::shared(hand);
     object_points = Points3(0, 3);
     if (object.surface.points.rows() > 0)
       for (int index : farthest_point_sampling(object.surface.points, 256, 0)) {

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <list>
+#include <map>
+#include <mutex>
 #include <numeric>
 
 #include "dexsynth/geometry/convex_hull.h"
@@ -45,13 +48,17 @@ LinkHull hull_of(const LinkGeometry& piece) {
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return areas[a] > areas[b]; });
   std::vector<Eigen::Vector3d> normals;
   std::vector<double> offsets;
+  // The planes kept so far by their normal's x: a plane within the tolerance has x within 1e-9, so only
+  // that window is compared (a mesh link's hull has thousands of triangles; all pairs took seconds).
+  std::multimap<double, size_t> kept_by_x;
   for (const int f : order) {
     const Eigen::Vector3d n = hull.face_area_vector(f).normalized();
     const double d = n.dot(Eigen::Vector3d(hull.vertices.row(hull.faces(f, 0))));
     bool seen = false;
-    for (size_t g = 0; g < normals.size() && !seen; ++g)
-      seen = (normals[g] - n).squaredNorm() < 1e-18 && std::abs(offsets[g] - d) < 1e-12;
-    if (!seen) normals.push_back(n), offsets.push_back(d);
+    for (auto it = kept_by_x.lower_bound(n.x() - 1e-9);
+         it != kept_by_x.end() && it->first <= n.x() + 1e-9 && !seen; ++it)
+      seen = (normals[it->second] - n).squaredNorm() < 1e-18 && std::abs(offsets[it->second] - d) < 1e-12;
+    if (!seen) kept_by_x.emplace(n.x(), normals.size()), normals.push_back(n), offsets.push_back(d);
   }
   LinkHull out;
   out.normals_L.resize(static_cast<Eigen::Index>(normals.size()), 3);
@@ -111,6 +118,29 @@ HandCollisionModel::HandCollisionModel(const HandModel& hand) {
         if (hull.depth(p_B, nullptr) > 0.0) checked_[a][b] = checked_[b][a] = false;
     }
   }
+}
+
+std::shared_ptr<const HandCollisionModel> HandCollisionModel::shared(const HandModel& hand) {
+  constexpr size_t kKept = 8;  // hands in use at once in one process: a handful at most
+  static std::mutex mutex;
+  static std::list<std::pair<std::uint64_t, std::shared_ptr<const HandCollisionModel>>>
+      recent;  // newest first
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (auto it = recent.begin(); it != recent.end(); ++it)
+      if (it->first == hand.id()) {
+        recent.splice(recent.begin(), recent, it);
+        return recent.front().second;
+      }
+  }
+  // Built outside the lock; two threads that miss together both build, and the first one stored wins.
+  auto model = std::make_shared<const HandCollisionModel>(hand);
+  const std::lock_guard<std::mutex> lock(mutex);
+  for (const auto& [id, kept] : recent)
+    if (id == hand.id()) return kept;
+  recent.emplace_front(hand.id(), model);
+  if (recent.size() > kKept) recent.pop_back();
+  return model;
 }
 
 std::vector<Eigen::Vector4d> HandCollisionModel::world_spheres(const HandData& data) const {

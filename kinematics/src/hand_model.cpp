@@ -1,6 +1,7 @@
 #include "dexsynth/kinematics/hand_model.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -161,6 +162,8 @@ class HandModelBuilder {
     const std::vector<RawJoint> raw_joints = read_raw_structure(xml);
     urdf::ModelInterfaceSharedPtr urdf_model = parse_with_urdfdom(xml);
     model_.name_ = urdf_model->getName();
+    static std::atomic<std::uint64_t> next_id{1};
+    model_.id_ = next_id.fetch_add(1);
 
     add_virtual_chain();
     add_urdf_subtree(*urdf_model, raw_joints, urdf_model->getRoot()->name, kLastVirtualLink,

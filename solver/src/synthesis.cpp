@@ -200,8 +200,8 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   check_options(hand, object, options);
   const auto begin = std::chrono::steady_clock::now();
   const PalmFrame palm = estimate_palm_frame(hand);
-  const std::unique_ptr<HandCollisionModel> collision =
-      options.link_penetration ? std::make_unique<HandCollisionModel>(hand) : nullptr;
+  const std::shared_ptr<const HandCollisionModel> collision =
+      options.link_penetration ? HandCollisionModel::shared(hand) : nullptr;
   const GraspEnergy energy = build_energy(hand, object, palm, options, collision.get());
   const ContactCandidates candidates =
       options.contact_file.empty()

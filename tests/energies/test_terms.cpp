@@ -321,6 +321,28 @@ TEST(HandCollision, DepthsAndPairsOnTheDemoHand) {
   EXPECT_FALSE(collision.checks(distal, distal));
 }
 
+// One collision model per loaded hand: copies of a model share it, a second load of the same URDF gets its
+// own, and the shared model equals one built directly.
+TEST(HandCollision, SharedModelIsOnePerLoadedHand) {
+  const HandModel first = HandModel::from_urdf(testing::demo_hand_urdf());
+  const HandModel copy = first;
+  const HandModel second = HandModel::from_urdf(testing::demo_hand_urdf());
+  const std::shared_ptr<const HandCollisionModel> shared = HandCollisionModel::shared(first);
+  EXPECT_EQ(HandCollisionModel::shared(copy).get(), shared.get());
+  EXPECT_NE(HandCollisionModel::shared(second).get(), shared.get());
+  const HandCollisionModel direct(first);
+  ASSERT_EQ(direct.links_with_hulls(), shared->links_with_hulls());
+  for (int link = 0; link < first.num_links(); ++link) {
+    ASSERT_EQ(direct.hulls(link).size(), shared->hulls(link).size());
+    for (size_t h = 0; h < direct.hulls(link).size(); ++h) {
+      EXPECT_EQ(direct.hulls(link)[h].normals_L, shared->hulls(link)[h].normals_L);
+      EXPECT_EQ(direct.hulls(link)[h].offsets, shared->hulls(link)[h].offsets);
+    }
+    for (int other = 0; other < first.num_links(); ++other)
+      EXPECT_EQ(direct.checks(link, other), shared->checks(link, other));
+  }
+}
+
 // The link-penetration terms cull links by bounding spheres and stop a hull's faces early; against a
 // brute-force depth over every hull of every link they are checked against, at random poses of every
 // shared hand, the residuals agree to rounding (coplanar faces are merged, so the chosen normal may differ

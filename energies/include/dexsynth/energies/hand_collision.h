@@ -3,6 +3,7 @@
 // that DFC and DexGraspNet each check one side of: object points inside the hand, and hand points inside
 // other links of the hand.
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -29,6 +30,10 @@ class HandCollisionModel {
  public:
   /// One hull per collision geometry piece (meshes: their convex hull; primitives: a tessellation's hull).
   explicit HandCollisionModel(const HandModel& hand);
+  /// The same model, built once per hand (HandModel::id) and shared: building it takes seconds on hands with
+  /// mesh links (LEAP 2 s), which every `synthesize` and `refine` call would otherwise pay. The last few
+  /// hands' models are kept; thread-safe.
+  static std::shared_ptr<const HandCollisionModel> shared(const HandModel& hand);
 
   const std::vector<LinkHull>& hulls(int link) const { return hulls_[link]; }
   /// Whether points of `probe_link` are checked against `hull_link`: different rigid bodies (links joined by

@@ -9,6 +9,7 @@
 // followers, which are set from their leader as multiplier * leader + offset. Without mimic joints the
 // two are the same. Base pose: X_WB = Trans(x, y, z) Rx(roll) Ry(pitch) Rz(yaw).
 
+#include <cstdint>
 #include <filesystem>
 #include <limits>
 #include <optional>
@@ -107,6 +108,9 @@ class HandModel {
   const std::string& name() const { return name_; }
   const std::filesystem::path& source_path() const { return source_path_; }
   const std::vector<std::string>& warnings() const { return warnings_; }
+  /// Names this model's contents within the process: every load gets a new id, copies share it (a model
+  /// never changes after loading). Caches of derived data (the collision hulls) key on it.
+  std::uint64_t id() const { return id_; }
 
   /// Links in topological order (a parent before its children); the first five are the virtual
   /// chain (x, y, z, roll, pitch; the yaw joint carries the URDF root), then the URDF root, the URDF links
@@ -154,6 +158,7 @@ class HandModel {
   friend class HandModelBuilder;
   HandModel() = default;
 
+  std::uint64_t id_ = 0;
   std::string name_;
   std::filesystem::path source_path_;
   std::vector<std::string> warnings_;
