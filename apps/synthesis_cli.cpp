@@ -50,6 +50,31 @@ void set_weight(EnergyWeights& weights, const std::string& item) {
   throw InputError("--weight: unknown term '" + name + "' (terms: " + weight_defaults() + ")");
 }
 
+void set_nlopt_option(NloptOptions& nlopt, const std::string& item) {
+  const size_t equal = item.find('=');
+  require_input(equal != std::string::npos && equal > 0,
+                "--nlopt-option: expected NAME=VALUE, got '" + item + "'");
+  const std::string name = item.substr(0, equal), value = item.substr(equal + 1);
+  char* end = nullptr;
+  const double number = std::strtod(value.c_str(), &end);
+  require_input(!value.empty() && *end == '\0' && std::isfinite(number) && number > 0.0,
+                "--nlopt-option " + name + ": '" + value + "' is not a finite number > 0");
+  if (name == "max_evaluations") {
+    require_input(number == std::floor(number) && number <= 1e9,
+                  "--nlopt-option max_evaluations: '" + value + "' is not a whole number");
+    nlopt.max_evaluations = static_cast<int>(number);
+  } else if (name == "relative_x_tolerance") {
+    nlopt.relative_x_tolerance = number;
+  } else if (name == "relative_f_tolerance") {
+    nlopt.relative_f_tolerance = number;
+  } else if (name == "max_seconds") {
+    nlopt.max_seconds = number;
+  } else {
+    throw InputError("--nlopt-option: unknown option '" + name +
+                     "' (options: max_evaluations, relative_x_tolerance, relative_f_tolerance, max_seconds)");
+  }
+}
+
 }  // namespace
 
 void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
@@ -80,6 +105,11 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
   command->add_option("--ipopt-option", args.ipopt_options,
                       "Passed to Ipopt as NAME=VALUE (numbers as numeric or integer options, else strings); "
                       "repeatable, e.g. --ipopt-option mu_strategy=adaptive --ipopt-option max_iter=50");
+  command->add_option("--nlopt-option", args.nlopt_options,
+                      "NLopt's stopping rules as NAME=VALUE, repeatable: max_evaluations (default " +
+                          std::to_string(NloptOptions{}.max_evaluations) +
+                          "), relative_x_tolerance, "
+                          "relative_f_tolerance, max_seconds");
   command->add_option(
       "--weight", args.weights,
       "An energy term's weight as TERM=VALUE (>= 0), repeatable; terms and defaults: " + weight_defaults() +
@@ -129,6 +159,7 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args) {
     else
       options.ipopt.string_options[name] = value;
   }
+  for (const std::string& item : args.nlopt_options) set_nlopt_option(options.nlopt, item);
   for (const std::string& item : args.weights) set_weight(options.weights, item);
   if (!args.palm_direction.empty())
     options.palm = PalmConstraint{parse_vector3(args.palm_direction, "--palm-direction"), args.palm_cone};

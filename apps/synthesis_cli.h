@@ -18,11 +18,11 @@ struct SynthesisArgs {
   int threads = 0, explore_steps = -1, candidates = 24;
   double palm_cone = 30.0, table_height = NAN;
   bool link_penetration = true;
-  std::vector<std::string> ipopt_options, weights;
+  std::vector<std::string> ipopt_options, nlopt_options, weights;
 };
 
 /// Registers --solver, --palm-direction, --palm-cone, --table, --threads, --explore-steps, --candidates,
-/// --distance, --ipopt-option, --weight, --link-penetration, --contacts.
+/// --distance, --ipopt-option, --nlopt-option, --weight, --link-penetration, --contacts.
 void add_synthesis_options(CLI::App* command, SynthesisArgs& args);
 
 /// The SynthesisOptions the flags ask for (num_grasps and seed left to the caller); throws InputError

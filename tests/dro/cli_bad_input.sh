@@ -43,6 +43,10 @@ expect_error "$OUT" "--multilateration" -- \
   "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/m.h5" --multilateration fast --out "$OUT"
 expect_error "$OUT" "--target-weight" -- \
   "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/m.h5" --target-weight -1 --out "$OUT"
+expect_error "$OUT" "--nlopt-option" "max_iterations" "max_evaluations" -- \
+  "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/m.h5" --nlopt-option max_iterations=5 --out "$OUT"
+expect_error "$OUT" "--nlopt-option relative_x_tolerance" "-1" -- \
+  "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/m.h5" --nlopt-option relative_x_tolerance=-1 --out "$OUT"
 expect_error "$WORK/n.h5" "--noise" -- \
   "$BIN" dro matrix --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/g.h5" --noise -0.001 --out "$WORK/n.h5"
 expect_error "$WORK/n.h5" "joint" -- \
@@ -54,5 +58,17 @@ expect_error "$OUT" "object cloud" "m.object_points.npy" -- \
 "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/m.h5" --quiet --out "$OUT" || failures=$((failures + 1))
 "$BIN" validate --hand "$ALLEGRO" --object sphere:0.04 --in "$OUT" --protocol paper --out "$WORK/v.h5" > /dev/null \
   || { echo "FAIL: validate did not read the refined grasps"; failures=$((failures + 1)); }
+# --nlopt-option reaches the solver: a budget of 5 evaluations ends every solve there.
+"$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/g.h5" --contact-passes 1 \
+  --nlopt-option max_evaluations=5 --quiet --out "$WORK/budget.h5" || failures=$((failures + 1))
+/usr/bin/python3 - "$WORK/budget.h5" <<'PY' || failures=$((failures + 1))
+import sys, h5py
+with h5py.File(sys.argv[1]) as f:
+    statuses = [s.decode() for s in f["solver_status"][:]]
+    iterations = list(f["solver_iterations"][:])
+ok = all(s == "MAXEVAL_REACHED" for s in statuses) and all(i == 5 for i in iterations)
+print("" if ok else f"FAIL: --nlopt-option max_evaluations=5 gave {statuses} {iterations}")
+sys.exit(0 if ok else 1)
+PY
 echo "$failures failures"
 [[ $failures == 0 ]]
