@@ -217,7 +217,7 @@ void add_refine_command(CLI::App& app) {
   command->callback([args] {
     const HandModel hand = HandModel::from_urdf(args->hand);
     dro::RefineOptions options;
-    options.synthesis = make_synthesis_options(args->synthesis);
+    options.synthesis = make_synthesis_options(args->synthesis, dro::refinement_synthesis_defaults());
     options.synthesis.seed = args->seed;
     options.multilateration.method = parse_multilateration(args->multilateration);
     options.recovery.solver = parse_ik(args->ik);

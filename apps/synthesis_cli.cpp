@@ -120,8 +120,8 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
                     "collision geometry; on by default, --no-link-penetration for the earlier behaviour)");
 }
 
-SynthesisOptions make_synthesis_options(const SynthesisArgs& args) {
-  SynthesisOptions options;
+SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const SynthesisOptions& defaults) {
+  SynthesisOptions options = defaults;
   options.threads = args.threads;
   options.candidates_per_finger = args.candidates;
   if (!args.contact_file.empty()) {

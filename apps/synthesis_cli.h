@@ -25,9 +25,9 @@ struct SynthesisArgs {
 /// --distance, --ipopt-option, --nlopt-option, --weight, --link-penetration, --contacts.
 void add_synthesis_options(CLI::App* command, SynthesisArgs& args);
 
-/// The SynthesisOptions the flags ask for (num_grasps and seed left to the caller); throws InputError
-/// naming the flag.
-SynthesisOptions make_synthesis_options(const SynthesisArgs& args);
+/// The SynthesisOptions the flags ask for, over `defaults` (num_grasps and seed left to the caller); throws
+/// InputError naming the flag.
+SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const SynthesisOptions& defaults = {});
 
 /// A progress line on stderr (only on a terminal unless `force`): done / total, rate, ETA, a label.
 class ProgressLine {

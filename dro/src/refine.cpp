@@ -40,6 +40,12 @@ RefineInput RefineInput::configuration(Eigen::VectorXd q_full) {
   return input;
 }
 
+SynthesisOptions refinement_synthesis_defaults() {
+  SynthesisOptions options;
+  options.nlopt.relative_x_tolerance = 1e-4;
+  return options;
+}
+
 SynthesisResult RefineResult::as_synthesis_result() const {
   SynthesisResult result;
   for (const RefinedGrasp& refined : grasps) result.grasps.push_back(refined.grasp);

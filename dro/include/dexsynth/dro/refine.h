@@ -164,13 +164,18 @@ struct RefineInput {
   static RefineInput configuration(Eigen::VectorXd q_full);
 };
 
+/// The synthesis options a refinement starts from: those of `synthesize`, but NLopt stops at a relative
+/// step of 1e-4, not 1e-6. A refinement starts near a grasp; the looser tolerance halves its solver
+/// evaluations and holds as often under both protocols (docs/DRO.md, "Solver tolerance").
+SynthesisOptions refinement_synthesis_defaults();
+
 struct RefineOptions {
   MultilaterationOptions multilateration;
   RecoveryOptions recovery;
   /// The refinement's energy and solver as in `synthesize`: weights, solver (kExploreOnly: recovery only),
   /// nlopt/ipopt, palm, table, link_penetration, candidates_per_finger or contact_file, seed (of the
   /// candidates), threads. num_grasps, first_index, initializer, explorer and initial_q_full are unused.
-  SynthesisOptions synthesis;
+  SynthesisOptions synthesis = refinement_synthesis_defaults();
   /// Weight of TargetPointTerm (mean squared distance of the cloud to the recovered points, or to the
   /// start's cloud for a configuration input); 0 leaves the term out. 1e3: 1 cm RMS costs 0.1.
   double target_weight = 0.0;
