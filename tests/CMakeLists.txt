@@ -25,6 +25,9 @@ add_subdirectory(solver)
 add_subdirectory(dro)
 add_subdirectory(sim)
 add_subdirectory(dataset)
+if(DEXSYNTH_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # A user's project finds the installed package and links the modules (tests/consumer).
 add_test(NAME install_and_consume
