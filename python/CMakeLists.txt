@@ -38,3 +38,7 @@ set_target_properties(dexsynth_python PROPERTIES INSTALL_RPATH "$ORIGIN/${python
 install(TARGETS dexsynth_python LIBRARY DESTINATION ${DEXSYNTH_PYTHON_INSTALL_DIR}/dexsynth)
 list(TRANSFORM python_files PREPEND dexsynth/)
 install(FILES ${python_files} DESTINATION ${DEXSYNTH_PYTHON_INSTALL_DIR}/dexsynth)
+
+# The C++ reference of bench/python/bench_refine.py (the binding's overhead on refine).
+add_executable(dexsynth_refine_bench ${PROJECT_SOURCE_DIR}/bench/python/refine_bench.cpp)
+target_link_libraries(dexsynth_refine_bench PRIVATE dexsynth::dro dexsynth::dataset dexsynth::io dexsynth_warnings)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages dexsynth needs. Idempotent; run as root (or with sudo) on Debian 12.
 # Usage: scripts/install-deps.sh [--optional|--tests]   (--tests adds PyTorch, which the tests use to read
-# `dataset export --format dro` back; --optional adds plotting and PyTorch for
+# `dataset export --format dro` back, pytest for the Python module's tests and matplotlib for scripts/sweep.py;
+# --optional adds plotting and PyTorch for
 # `dataset export --format dro`; OSMesa + libpng and Open MPI are installed because `dexsynth render` and
 # `dataset build` under mpirun are built by default when they are found)
 set -euo pipefail
@@ -20,7 +21,8 @@ packages=(
 )
 case "${1:-}" in
   --optional) packages+=(python3-matplotlib python3-torch) ;;
-  --tests) packages+=(python3-torch) ;;  # the D(R,O) export test reads the file back with torch
+  # the D(R,O) export test reads the file back with torch; tests/python runs under pytest; sweep.py plots
+  --tests) packages+=(python3-torch python3-pytest python3-matplotlib) ;;
   "") ;;
   *) echo "install-deps: unknown option '$1' (expected --optional or --tests)" >&2; exit 2 ;;
 esac
