@@ -4,7 +4,8 @@
 # works; `cmake --install` puts it in DEXSYNTH_PYTHON_INSTALL_DIR (below the prefix).
 find_package(pybind11 CONFIG REQUIRED)
 
-pybind11_add_module(dexsynth_python MODULE
+# NO_EXTRAS: no link-time optimisation (the work is in the shared libraries; LTO only slowed the link).
+pybind11_add_module(dexsynth_python MODULE NO_EXTRAS
   src/module.cpp src/hand.cpp src/object.cpp src/options.cpp src/energies.cpp src/synthesis.cpp
   src/refine.cpp src/sim.cpp src/io.cpp)
 target_link_libraries(dexsynth_python PRIVATE dexsynth::core dexsynth::geometry dexsynth::kinematics

@@ -123,8 +123,14 @@ void register_io(py::module_& m) {
       .def_readwrite("hand", &dro::MatrixSet::hand)
       .def_readwrite("object", &dro::MatrixSet::object)
       .def_readwrite("float32", &dro::MatrixSet::float32);
-  m.def("read_matrices", &dro::read_matrices, py::arg("path"), py::arg("object_cloud") = std::filesystem::path(),
-        py::call_guard<py::gil_scoped_release>(), "Reads a D(R,O) matrix file (.h5 or .npy).");
+  m.def(
+      "read_matrices",
+      [](const std::filesystem::path& path, const std::string& object_cloud) {
+        py::gil_scoped_release release;
+        return dro::read_matrices(path, std::filesystem::path(object_cloud));
+      },
+      py::arg("path"), py::arg("object_cloud") = "",
+      "Reads a D(R,O) matrix file (.h5, or .npy with object_cloud: the object points' .npy; default beside).");
   m.def("write_matrices", &dro::write_matrices, py::arg("path"), py::arg("matrices"),
         py::call_guard<py::gil_scoped_release>(), "Writes a D(R,O) matrix file (.h5 or .npy), atomically.");
 }

@@ -99,7 +99,7 @@ void apply_kwargs(py::object target, const py::dict& kwargs, const std::string& 
     const std::string name = py::str(key);
     if (name.empty() || name[0] == '_' || !py::hasattr(target, name.c_str())) {
       std::string known;
-      for (const py::handle& attribute : py::dir(target)) {
+      for (const py::handle& attribute : py::module_::import("builtins").attr("dir")(target)) {
         const std::string text = py::str(attribute);
         if (text.empty() || text[0] == '_') continue;
         known += (known.empty() ? "" : ", ") + text;

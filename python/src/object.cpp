@@ -24,17 +24,17 @@ void register_object(py::module_& m) {
       "distance field (distance: default|cached|exact|analytic) and 4096 surface samples drawn from `seed` "
       "(what `dexsynth generate --object SOURCE --seed SEED` loads). The object frame is the world frame.");
   object.def(py::init([](const std::string& source, const std::string& distance, std::uint64_t seed,
-                         const std::filesystem::path& grid_file) {
+                         const std::string& grid_file) {
                auto made = std::make_shared<PyObject>();
                made->source = source;
                made->distance = distance;
                made->seed = seed;
                py::gil_scoped_release release;
-               made->target = load_synthesis_target(source, distance, seed, grid_file);
+               made->target = load_synthesis_target(source, distance, seed, std::filesystem::path(grid_file));
                return made;
              }),
              py::arg("source"), py::arg("distance") = "default", py::arg("seed") = 0,
-             py::arg("grid_file") = std::filesystem::path(),
+             py::arg("grid_file") = "",
              "Loads the object. Raises ValueError (InputError) naming the file or spec and the rule broken.");
   object.def_property_readonly("source", [](const PyObject& self) { return self.source; })
       .def_property_readonly("seed", [](const PyObject& self) { return self.seed; })

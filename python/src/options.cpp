@@ -171,7 +171,24 @@ void register_options(py::module_& m) {
   field(synthesis, "solver", &SynthesisOptions::solver);
   field(synthesis, "weights", &SynthesisOptions::weights);
   field(synthesis, "candidates_per_finger", &SynthesisOptions::candidates_per_finger);
-  field(synthesis, "contact_file", &SynthesisOptions::contact_file);
+  // A path property by hand: an empty C++ path (automatic candidates) is None in Python, since pathlib turns
+  // an empty path into '.', which would read back as a file name.
+  synthesis.def_property(
+      "contact_file",
+      [](const SynthesisOptions& self) -> py::object {
+        if (self.contact_file.empty()) return py::none();
+        return py::str(self.contact_file.string());
+      },
+      [](SynthesisOptions& self, py::object value) {
+        self.contact_file = value.is_none() ? std::filesystem::path()
+                                            : std::filesystem::path(py::str(value).cast<std::string>());
+      },
+      "Per-hand contact candidates file (ContactCandidates::from_file); None: automatic ones.");
+  synthesis.attr("__dexsynth_fields__") = [&] {
+    py::list fields(synthesis.attr("__dexsynth_fields__"));
+    fields.append("contact_file");
+    return fields;
+  }();
   field(synthesis, "initializer", &SynthesisOptions::initializer);
   field(synthesis, "explorer", &SynthesisOptions::explorer);
   field(synthesis, "ipopt", &SynthesisOptions::ipopt);

@@ -15,11 +15,12 @@ std::vector<Eigen::MatrixXd> stacked_matrices(const py::handle& object, const st
   const auto dim = [](Eigen::Index n, const char* letter) {
     return n >= 0 ? std::to_string(n) : std::string(letter);
   };
-  if (array.ndim() == 2) array = array.reshape({py::ssize_t(1), array.shape(0), array.shape(1)});
+  const bool two_d = array.ndim() == 2;
+  if (two_d) array = array.reshape({py::ssize_t(1), array.shape(0), array.shape(1)});
   else if (array.ndim() != 3)
     throw InputError(name + ": expected shape (n, " + dim(rows, "r") + ", " + dim(cols, "c") + ") or (" +
                      dim(rows, "r") + ", " + dim(cols, "c") + "), got " + shape_text(array));
-  if (was_single) *was_single = py::array(object).ndim() == 2;
+  if (was_single) *was_single = two_d;
   if ((rows >= 0 && array.shape(1) != rows) || (cols >= 0 && array.shape(2) != cols))
     throw InputError(name + ": expected shape (n, " + dim(rows, "r") + ", " + dim(cols, "c") + "), got " +
                      shape_text(array));

@@ -86,7 +86,7 @@ void register_sim(py::module_& m) {
   m.def(
       "validate",
       [](const HandModel& hand, const PyObject& object, py::object q, py::object protocol, int threads,
-         const std::filesystem::path& out, py::object options, py::kwargs kwargs) {
+         const std::string& out, py::object options, py::kwargs kwargs) {
         ValidationResult result;
         result.protocol = py::isinstance<py::str>(protocol) ? Protocol::preset(protocol.cast<std::string>())
                                                             : protocol.cast<Protocol>();
@@ -113,7 +113,7 @@ void register_sim(py::module_& m) {
         return result;
       },
       py::arg("hand"), py::arg("object"), py::arg("q"), py::arg("protocol") = "paper", py::arg("threads") = 0,
-      py::arg("out") = std::filesystem::path(), py::arg("options") = py::none(),
+      py::arg("out") = "", py::arg("options") = py::none(),
       "The MuJoCo success test of every row of q ((n, num_full) or (num_full,)) under `protocol` ('paper', "
       "'strict' or a Protocol), on `threads` threads (0: all; results do not depend on it). The object's "
       "convex pieces come from object.source as `dexsynth validate --object` loads them. out: also write the "
