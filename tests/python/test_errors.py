@@ -29,7 +29,7 @@ def test_bad_object_spec():
 
 
 def test_wrong_shape_names_the_argument(demo_hand):
-    with pytest.raises(ValueError, match=r"q: hand 'demo_hand' needs"):
+    with pytest.raises(ValueError, match=f"q: hand '{demo_hand.name}' needs"):
         demo_hand.fk(np.zeros(3))
     with pytest.raises(ValueError, match=r"q: expected shape \(n, %d\)" % demo_hand.num_full):
         demo_hand.point_cloud_batch(np.zeros((2, 3)))

@@ -18,7 +18,8 @@ def test_sphere_distance_is_the_closed_form():
     np.testing.assert_allclose(d, norm - radius, rtol=0, atol=1e-12)
     np.testing.assert_allclose(gradient, p / norm[:, None], rtol=0, atol=1e-12)
     samples, normals = obj.sample_surface(100, seed=3)
-    np.testing.assert_allclose(np.linalg.norm(samples, axis=1), radius, atol=1e-12)
+    # Samples lie on the tessellated sphere (64 segments): within its chord error of the true surface.
+    np.testing.assert_allclose(np.linalg.norm(samples, axis=1), radius, rtol=0, atol=1.5e-4)
     again, _ = obj.sample_surface(100, seed=3)
     assert np.array_equal(samples, again)
     view, view_normals, direction = obj.partial_view(50, seed=4)

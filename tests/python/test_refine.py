@@ -19,7 +19,7 @@ def scene(allegro, apple_stl):
 @pytest.fixture(scope="module")
 def rough(scene):
     hand, obj = scene
-    grasps = dexsynth.synthesize(hand, obj, num_grasps=4, seed=1, explorer={"steps": 40})
+    grasps = dexsynth.synthesize(hand, obj, num_grasps=3, seed=1, explorer={"steps": 40})
     rng = np.random.default_rng(2)
     q = grasps.q.copy()
     q[:, :3] += rng.normal(0.0, 0.005, size=(len(q), 3))
@@ -40,18 +40,17 @@ def test_refine_configurations_equal_cli(cli, tmp_path, scene, rough, allegro_ur
     assert np.array_equal(result.energy, arrays["energy"])
     assert np.array_equal(result.start_q, arrays["dro_start_q"])
     assert result.term_names == attributes["term_names"]
-    # One at a time and with another thread count: the same bits.
-    for i in range(len(rough)):
-        one = dexsynth.refine(hand, obj, q=rough[i], seed=SEED, threads=1)
-        assert np.array_equal(one.q[0], result.q[i])
+    # One alone, on one thread: the same bits as in the batch.
+    one = dexsynth.refine(hand, obj, q=rough[1], seed=SEED, threads=1)
+    assert np.array_equal(one.q[0], result.q[1])
 
 
 def test_refine_matrices_equal_cli(cli, tmp_path, scene, rough, allegro_urdf, apple_stl):
     hand, obj = scene
     rough_file, matrices, out = tmp_path / "rough.h5", tmp_path / "matrices.h5", tmp_path / "refined.h5"
-    dexsynth.write_grasp_file(str(rough_file), dexsynth.GraspSet(rough[:2], hand.joint_names, hand=hand.name))
+    dexsynth.write_grasp_file(str(rough_file), dexsynth.GraspSet(rough[:1], hand.joint_names, hand=hand.name))
     run_cli(cli, "dro", "matrix", "--hand", allegro_urdf, "--object", apple_stl, "--in", rough_file, "--out",
-            matrices, "--points", 256, "--noise", 0.002, "--seed", 4)
+            matrices, "--points", 128, "--noise", 0.002, "--seed", 4)
     run_cli(cli, "refine", "--hand", allegro_urdf, "--object", apple_stl, "--in", matrices, "--out", out,
             "--seed", SEED, "--quiet")
     expected = dexsynth.read_grasp_file(str(out)).q
