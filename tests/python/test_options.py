@@ -47,3 +47,15 @@ def test_protocol_presets():
     custom = dexsynth.Protocol.paper()
     custom.friction = 1.0
     custom.validate()
+
+
+def test_type_stubs_are_current(tmp_path):
+    """python/dexsynth/__init__.pyi is what python/generate_stubs.py writes from this build."""
+    import subprocess
+    import sys
+    from conftest import SOURCE_DIR
+    out = tmp_path / "stubs.pyi"
+    subprocess.run([sys.executable, str(SOURCE_DIR / "python" / "generate_stubs.py"), str(out)], check=True,
+                   capture_output=True)
+    committed = (SOURCE_DIR / "python" / "dexsynth" / "__init__.pyi").read_text()
+    assert out.read_text() == committed, "run python/generate_stubs.py and commit python/dexsynth/__init__.pyi"
