@@ -52,23 +52,26 @@ def main():
         grasp_file = pathlib.Path(folder) / "rough.h5"
         dexsynth.write_grasp_file(str(grasp_file), dexsynth.GraspSet(rough, hand.joint_names, hand=hand.name))
         helper = args.build / "python" / "dexsynth_refine_bench"
-        out = subprocess.run([str(helper), str(urdf), str(mesh), str(args.seed), str(grasp_file), str(args.reps),
-                              str(args.threads)], capture_output=True, text=True, check=True).stdout
-        fields = dict(item.split("=") for item in out.split())
-        cpp = float(fields["cpp_median_s"])
-
-        times = []
+        # C++ and Python runs alternate, so a shared machine's load drifts over both alike.
+        cpp_times, times, inside = [], [], []
         for _ in range(args.reps):
+            out = subprocess.run([str(helper), str(urdf), str(mesh), str(args.seed), str(grasp_file), "1",
+                                  str(args.threads)], capture_output=True, text=True, check=True).stdout
+            fields = dict(item.split("=") for item in out.split())
+            cpp_times.append(float(fields["cpp_median_s"]))
             begin = time.perf_counter()
             result = dexsynth.refine(hand, obj, q=rough, seed=args.seed, threads=args.threads)
             times.append(time.perf_counter() - begin)
-        python = float(np.median(times))
+            inside.append(result.seconds)
+        cpp, python = float(np.median(cpp_times)), float(np.median(times))
+        overhead = float(np.median(np.array(times) - np.array(inside)))
     bits = struct.unpack("<Q", struct.pack("<d", result.q[0, 0]))[0]
     same = bits == int(fields["first_q0"])
     print(f"machine: {platform.node()}, {os.cpu_count()} cores, {platform.processor() or platform.machine()}")
     print(f"refine of {args.n} Allegro grasps on the apple, {args.threads} thread(s), median of {args.reps}:")
-    print(f"  C++ dro::refine_batch: {cpp:.3f} s")
-    print(f"  Python dexsynth.refine: {python:.3f} s (C++ time inside it: {result.seconds:.3f} s)")
+    print(f"  C++ dro::refine_batch: {cpp:.3f} s (runs: {', '.join(f'{t:.3f}' for t in cpp_times)})")
+    print(f"  Python dexsynth.refine: {python:.3f} s (runs: {', '.join(f'{t:.3f}' for t in times)})")
+    print(f"  Python call minus the C++ refine_batch time inside it (median): {1000 * overhead:.2f} ms")
     print(f"  ratio Python / C++: {python / cpp:.3f}; same result bits: {same}")
 
 
