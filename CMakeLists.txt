@@ -37,6 +37,13 @@ if(Python3_FOUND AND pybind11_FOUND)
 else()
   set(dexsynth_python_default OFF)
 endif()
+# Build trees configured while this option was an OFF placeholder (ON was an error) hold that OFF in their
+# cache, not a choice (told apart by the placeholder's help text): drop it, so they get the found-or-not
+# default like a new tree. An OFF given with -D keeps.
+get_property(dexsynth_python_help CACHE DEXSYNTH_WITH_PYTHON PROPERTY HELPSTRING)
+if(dexsynth_python_help STREQUAL "Build the pybind11 module")
+  unset(DEXSYNTH_WITH_PYTHON CACHE)
+endif()
 option(DEXSYNTH_WITH_PYTHON "Build the pybind11 module (python/)" ${dexsynth_python_default})
 option(DEXSYNTH_WITH_TORCH "Build the libtorch-based learned initialiser" OFF)
 foreach(optional_part TORCH)
