@@ -72,3 +72,19 @@ def test_refine_options_as_keywords(scene, rough):
     assert np.array_equal(a.q, b.q)
     c = dexsynth.refine(hand, obj, q=rough[:1], seed=SEED)
     assert not np.array_equal(a.q, c.q)
+
+
+def test_refine_target_points_equal_cli(cli, tmp_path, scene, rough, allegro_urdf, apple_stl):
+    """Target robot points (a subset of the cloud, with rows) as `refine --in POINTS.h5` reads them."""
+    import h5py
+    hand, obj = scene
+    rows = np.arange(0, hand.canonical_point_cloud.shape[0], 2)
+    points = hand.point_cloud(rough[0])[rows] + np.random.default_rng(6).normal(0, 0.001, size=(len(rows), 3))
+    points_file, out = tmp_path / "points.h5", tmp_path / "refined.h5"
+    with h5py.File(points_file, "w") as f:
+        f["points"] = points[None]
+        f["robot_indices"] = rows.astype(np.int32)
+    run_cli(cli, "refine", "--hand", allegro_urdf, "--object", apple_stl, "--in", points_file, "--out", out,
+            "--seed", SEED, "--quiet")
+    result = dexsynth.refine(hand, obj, points=points, rows=rows.tolist(), seed=SEED)
+    assert np.array_equal(result.q, dexsynth.read_grasp_file(str(out)).q)
