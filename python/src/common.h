@@ -57,8 +57,8 @@ struct MatrixArg {
 MatrixArg matrix_arg(const py::handle& object, const std::string& name, Eigen::Index rows, Eigen::Index cols,
                      bool allow_1d = false, bool finite = true);
 
-/// A configuration argument of `hand`: a full vector (num_full) or, when `allow_independent`, an
-/// independent one (num_independent), returned as the full vector.
+/// A configuration argument of `hand`: a full vector (num_full) or an independent one (num_independent),
+/// returned as the full vector.
 Eigen::VectorXd full_configuration(const HandModel& hand, const py::handle& object, const std::string& name);
 /// n x num_full from an (n, num_full) array, or one row from a 1-D array; `was_1d` reports which.
 Eigen::MatrixXd full_configurations(const HandModel& hand, const py::handle& object, const std::string& name,

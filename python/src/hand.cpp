@@ -61,7 +61,9 @@ void register_hand(py::module_& m) {
   hand.def_property_readonly("name", &HandModel::name)
       .def_property_readonly("source_path", &HandModel::source_path)
       .def_property_readonly("warnings", &HandModel::warnings)
-      .def_property_readonly("options", &HandModel::options)
+      .def_property_readonly(
+          "options", [](const HandModel& self) { return HandModelOptions(self.options()); },
+          "The options it was built with (a copy).")
       .def_property_readonly("num_full", &HandModel::num_full, "Length of q_full (virtual joints included).")
       .def_property_readonly("num_independent", &HandModel::num_independent, "Length of q (no mimic followers).")
       .def_property_readonly("num_links", &HandModel::num_links)

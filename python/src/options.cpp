@@ -60,36 +60,61 @@ void field(py::class_<T>& cls, const char* name, Member Class::*member, const ch
   cls.attr("__dexsynth_fields__") = fields;
 }
 
+/// Lets an enum be given by its member name ("ipopt" for RefinementSolver.ipopt), in keyword arguments too.
+template <typename E>
+void named_enum(py::enum_<E>& cls) {
+  cls.def(py::init([](const std::string& text) {
+            const py::dict members = py::type::of<E>().attr("__members__");
+            if (!members.contains(text)) {
+              std::string known;
+              for (const auto& [key, value] : members) known += (known.empty() ? "" : ", ") + py::str(key).cast<std::string>();
+              throw InputError("'" + text + "' is not one of " + known);
+            }
+            return members[py::str(text)].cast<E>();
+          }),
+          py::arg("name"));
+  py::implicitly_convertible<py::str, E>();
+}
+
 }  // namespace
 
 void register_options(py::module_& m) {
   // Enumerations.
-  py::enum_<RefinementSolver>(m, "RefinementSolver", "The solver of the polish after exploration.")
+  auto enum_RefinementSolver = py::enum_<RefinementSolver>(m, "RefinementSolver", "The solver of the polish after exploration.")
       .value("ipopt", RefinementSolver::kIpopt)
       .value("nlopt", RefinementSolver::kNlopt)
       .value("explore_only", RefinementSolver::kExploreOnly);
-  py::enum_<HessianApproximation>(m, "HessianApproximation")
+  auto enum_HessianApproximation = py::enum_<HessianApproximation>(m, "HessianApproximation")
       .value("gauss_newton", HessianApproximation::kGaussNewton)
       .value("limited_memory", HessianApproximation::kLimitedMemory);
-  py::enum_<IpoptLinearSolver>(m, "IpoptLinearSolver")
+  auto enum_IpoptLinearSolver = py::enum_<IpoptLinearSolver>(m, "IpoptLinearSolver")
       .value("dense_ldl", IpoptLinearSolver::kDenseLdl)
       .value("mumps", IpoptLinearSolver::kMumps);
-  py::enum_<dro::Multilateration>(m, "Multilateration")
+  auto enum_Multilateration = py::enum_<dro::Multilateration>(m, "Multilateration")
       .value("closed_form", dro::Multilateration::kClosedForm)
       .value("robust", dro::Multilateration::kRobust);
-  py::enum_<dro::IkSolver>(m, "IkSolver")
+  auto enum_IkSolver = py::enum_<dro::IkSolver>(m, "IkSolver")
       .value("gauss_newton", dro::IkSolver::kGaussNewton)
       .value("nlopt", dro::IkSolver::kNlopt)
       .value("ipopt", dro::IkSolver::kIpopt);
-  py::enum_<dro::IkTargets>(m, "IkTargets")
+  auto enum_IkTargets = py::enum_<dro::IkTargets>(m, "IkTargets")
       .value("origins_and_tips", dro::IkTargets::kOriginsAndTips)
       .value("points", dro::IkTargets::kPoints);
-  py::enum_<BaseHold>(m, "BaseHold")
+  auto enum_BaseHold = py::enum_<BaseHold>(m, "BaseHold")
       .value("position_control", BaseHold::kPositionControl)
       .value("weld", BaseHold::kWeld);
-  py::enum_<ForceSchedule>(m, "ForceSchedule")
+  auto enum_ForceSchedule = py::enum_<ForceSchedule>(m, "ForceSchedule")
       .value("sequential", ForceSchedule::kSequential)
       .value("fresh_reset", ForceSchedule::kFreshReset);
+
+  named_enum(enum_RefinementSolver);
+  named_enum(enum_HessianApproximation);
+  named_enum(enum_IpoptLinearSolver);
+  named_enum(enum_Multilateration);
+  named_enum(enum_IkSolver);
+  named_enum(enum_IkTargets);
+  named_enum(enum_BaseHold);
+  named_enum(enum_ForceSchedule);
 
   // kinematics
   auto hand_options = options_class<HandModelOptions>(m, "HandModelOptions", "How a HandModel is built.");

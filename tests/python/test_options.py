@@ -39,6 +39,17 @@ def test_fields_and_keywords():
     assert dexsynth.RefineOptions().to_dict()["synthesis"]["weights"]["force_closure"] == 1.0
 
 
+def test_enums_by_name():
+    options = dexsynth.SynthesisOptions(solver="ipopt", ipopt={"hessian": "limited_memory"})
+    assert options.solver == dexsynth.RefinementSolver.ipopt
+    assert options.ipopt.hessian == dexsynth.HessianApproximation.limited_memory
+    try:
+        dexsynth.RefinementSolver("slsqp")
+        raise AssertionError("an unknown name was accepted")
+    except ValueError as error:
+        assert "ipopt, nlopt, explore_only" in str(error)
+
+
 def test_protocol_presets():
     paper, strict = dexsynth.Protocol.paper(), dexsynth.Protocol.strict()
     assert paper.name == "paper" and strict.name == "strict"
