@@ -29,26 +29,20 @@ def hand_and_urdf(request, demo_urdf, allegro_urdf, demo_hand, allegro):
 def test_info_matches_cli(cli, hand_and_urdf):
     hand, urdf = hand_and_urdf
     info = json.loads(run_cli(cli, "hand", "info", urdf, "--json"))
-    text = json.dumps(info)
-    assert hand.name in text
-    assert hand.num_full == hand.full_lower.shape[0] == len(hand.full_joint_names)
-    assert hand.num_independent == len(hand.independent_joint_names)
-    assert [link["name"] for link in info["links"]] == hand.link_names
-    for count in ("num_full", "num_independent"):
-        found = [v for k, v in _walk(info) if k == count]
-        if found:
-            assert found[0] == getattr(hand, count)
-    assert len(hand.canonical_point_cloud) == len(hand.point_cloud_links) == 512
-
-
-def _walk(node):
-    if isinstance(node, dict):
-        for key, value in node.items():
-            yield key, value
-            yield from _walk(value)
-    elif isinstance(node, list):
-        for value in node:
-            yield from _walk(value)
+    assert hand.name == info["name"]
+    assert (hand.num_full, hand.num_independent, hand.num_links, hand.num_virtual) == (
+        info["num_full"], info["num_independent"], info["num_links"], info["num_virtual"])
+    assert hand.link_names == [link["name"] for link in info["links"]]
+    assert hand.link_names[hand.base_link] == info["base_link"]
+    assert hand.tip_links == [tip["name"] for tip in info["tip_links"]]
+    movable = sorted((j for j in info["joints"] if j.get("full_index", -1) >= 0), key=lambda j: j["full_index"])
+    assert hand.full_joint_names == [j["name"] for j in movable]
+    # JSON writes infinite limits (continuous joints) as null.
+    limit = lambda value, default: default if value is None else value  # noqa: E731
+    assert np.array_equal(hand.full_lower, [limit(j.get("lower"), -np.inf) for j in movable])
+    assert np.array_equal(hand.full_upper, [limit(j.get("upper"), np.inf) for j in movable])
+    assert hand.canonical_point_cloud.shape == (info["point_cloud_size"], 3)
+    assert hand.point_cloud_links.shape == (info["point_cloud_size"],)
 
 
 def test_fk_and_point_cloud_match_cli(cli, hand_and_urdf):
