@@ -23,9 +23,30 @@ option(DEXSYNTH_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/"
 # MPI is on when Open MPI is installed (scripts/install-deps.sh installs it), like rendering in sim/.
 find_package(MPI QUIET COMPONENTS CXX)
 option(DEXSYNTH_WITH_MPI "dataset build under mpirun: ranks split the work, rank 0 merges (Open MPI)" ${MPI_CXX_FOUND})
-option(DEXSYNTH_WITH_PYTHON "Build the pybind11 module" OFF)
+# The Python module is on when Debian's pybind11 (pybind11-dev) and python3-dev are found.
+# Debian's interpreter (its numpy, h5py and torch), not another python3 earlier on PATH.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 QUIET COMPONENTS Interpreter Development.Module NumPy)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(Python3_FOUND AND pybind11_FOUND)
+  set(dexsynth_python_default ON)
+else()
+  set(dexsynth_python_default OFF)
+endif()
+# Build trees configured while this option was an OFF placeholder (ON was an error) hold that OFF in their
+# cache, not a choice (told apart by the placeholder's help text): drop it, so they get the found-or-not
+# default like a new tree. An OFF given with -D keeps.
+get_property(dexsynth_python_help CACHE DEXSYNTH_WITH_PYTHON PROPERTY HELPSTRING)
+if(dexsynth_python_help STREQUAL "Build the pybind11 module")
+  unset(DEXSYNTH_WITH_PYTHON CACHE)
+endif()
+option(DEXSYNTH_WITH_PYTHON "Build the pybind11 module (python/)" ${dexsynth_python_default})
 option(DEXSYNTH_WITH_TORCH "Build the libtorch-based learned initialiser" OFF)
-foreach(optional_part PYTHON TORCH)
+foreach(optional_part TORCH)
   if(DEXSYNTH_WITH_${optional_part})
     message(FATAL_ERROR "DEXSYNTH_WITH_${optional_part}: this part is not written yet")
   endif()
@@ -67,6 +88,9 @@ add_subdirectory(dro)
 add_subdirectory(sim)
 add_subdirectory(dataset)
 add_subdirectory(apps)
+if(DEXSYNTH_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(DEXSYNTH_BUILD_TESTS)
   enable_testing()
