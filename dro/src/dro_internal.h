@@ -39,7 +39,6 @@ struct Refiner {
   const RefineOptions& options;
   PalmFrame palm;
   std::shared_ptr<const HandCollisionModel> collision;
-  Points3 object_points;
   ContactCandidates candidates;
 };
 

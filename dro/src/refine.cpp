@@ -66,15 +66,7 @@ Refiner::Refiner(const HandModel& hand_in, const SynthesisObject& object_in, con
   require_input(options.contact_passes >= 1, "refine: contact_passes must be >= 1");
   require_input(!hand.finger_tips().empty(), "refine: hand '" + hand.name() + "' has no fingertips");
   if (synthesis.solver == RefinementSolver::kNlopt) check_nlopt_algorithm(synthesis.nlopt.algorithm);
-  if (synthesis.link_penetration) {
-    collision = HandCollisionModel::shared(hand);
-    object_points = Points3(0, 3);
-    if (object.surface.points.rows() > 0)
-      for (int index : farthest_point_sampling(object.surface.points, 256, 0)) {
-        object_points.conservativeResize(object_points.rows() + 1, 3);
-        object_points.row(object_points.rows() - 1) = object.surface.points.row(index);
-      }
-  }
+  if (synthesis.link_penetration) collision = HandCollisionModel::shared(hand);
   candidates = synthesis.contact_file.empty()
                    ? ContactCandidates::from_hand(hand, synthesis.candidates_per_finger, synthesis.seed)
                    : ContactCandidates::from_file(hand, synthesis.contact_file);
@@ -83,23 +75,11 @@ Refiner::Refiner(const HandModel& hand_in, const SynthesisObject& object_in, con
 GraspEnergy Refiner::energy(const std::optional<PalmConstraint>& palm_constraint,
                             const std::optional<TableConstraint>& table,
                             std::shared_ptr<const EnergyTerm> target) const {
-  // The terms of `synthesize` (solver/src/synthesis.cpp build_energy), in its order, then the targets.
-  const EnergyWeights& weights = options.synthesis.weights;
-  GraspEnergy energy = GraspEnergy::with_default_terms(hand, object.field, weights);
-  const HandPointCloud& cloud = hand.point_cloud();
-  std::vector<LinkPoint> cloud_points;
-  for (int k = 0; k < cloud.size(); ++k)
-    cloud_points.push_back({cloud.link[k], cloud.p_L.row(k).transpose()});
-  if (collision) {
-    energy.add(std::make_shared<SelfPenetrationTerm>(*collision, cloud_points), weights.self_penetration);
-    energy.add(std::make_shared<ObjectInHandTerm>(*collision, object_points), weights.object_in_hand);
-  }
-  if (palm_constraint)
-    energy.add(std::make_shared<PalmOrientationTerm>(palm, palm_constraint->direction_W.normalized(),
-                                                     palm_constraint->cone_degrees * kDegree),
-               weights.palm_orientation);
-  if (table)
-    energy.add(std::make_shared<TablePlaneTerm>(cloud_points, table->normal_W, table->offset), weights.table);
+  // The terms of `synthesize` with these constraints, then the targets.
+  SynthesisOptions synthesis = options.synthesis;
+  synthesis.palm = palm_constraint;
+  synthesis.table = table;
+  GraspEnergy energy = build_synthesis_energy(hand, object, palm, synthesis, collision.get());
   if (target) energy.add(std::move(target), options.target_weight);
   return energy;
 }
@@ -162,21 +142,7 @@ Recovery Refiner::recover(const RefineInput& input) const {
 
 std::vector<int> Refiner::nearest_contacts(const Eigen::VectorXd& q, HandData& data) const {
   forward_kinematics(hand, data, hand.full_from_independent(q));
-  std::vector<int> choice;
-  for (const auto& finger : candidates.per_finger) {
-    int best = 0;
-    double best_distance = INFINITY;
-    for (size_t c = 0; c < finger.size(); ++c) {
-      const double d =
-          std::abs(object.field.signed_distance(data.X_WL[finger[c].link] * finger[c].p_L, nullptr, nullptr));
-      if (d < best_distance) {
-        best_distance = d;
-        best = static_cast<int>(c);
-      }
-    }
-    choice.push_back(best);
-  }
-  return choice;
+  return candidates.nearest_to_surface(data, object.field);
 }
 
 RefinedGrasp Refiner::run(const RefineInput& input, const Recovery& recovery,

@@ -91,6 +91,25 @@ std::vector<LinkPoint> ContactCandidates::select(const std::vector<int>& choice)
   return contacts;
 }
 
+std::vector<int> ContactCandidates::nearest_to_surface(const HandData& data,
+                                                       const ObjectField& object) const {
+  std::vector<int> choice;
+  for (const auto& finger : per_finger) {
+    int best = 0;
+    double best_distance = INFINITY;
+    for (size_t c = 0; c < finger.size(); ++c) {
+      const double d =
+          std::abs(object.signed_distance(data.X_WL[finger[c].link] * finger[c].p_L, nullptr, nullptr));
+      if (d < best_distance) {
+        best_distance = d;
+        best = static_cast<int>(c);
+      }
+    }
+    choice.push_back(best);
+  }
+  return choice;
+}
+
 void GraspEnergy::add(std::shared_ptr<const EnergyTerm> term, double weight) {
   require_input(term != nullptr, "energy: null term");
   require_input(std::isfinite(weight) && weight >= 0,

@@ -38,9 +38,11 @@ double truncated_normal(double mean, double sigma, double low, double high, Rand
   return std::clamp(mean, low, high);
 }
 
-/// The energy every stage of a run uses: the default terms plus the palm and table constraints.
-GraspEnergy build_energy(const HandModel& hand, const SynthesisObject& object, const PalmFrame& palm,
-                         const SynthesisOptions& options, const HandCollisionModel* collision) {
+}  // namespace
+
+GraspEnergy build_synthesis_energy(const HandModel& hand, const SynthesisObject& object,
+                                   const PalmFrame& palm, const SynthesisOptions& options,
+                                   const HandCollisionModel* collision) {
   GraspEnergy energy = GraspEnergy::with_default_terms(hand, object.field, options.weights);
   if (collision) {
     std::vector<LinkPoint> cloud;
@@ -48,10 +50,11 @@ GraspEnergy build_energy(const HandModel& hand, const SynthesisObject& object, c
       cloud.push_back({hand.point_cloud().link[k], hand.point_cloud().p_L.row(k).transpose()});
     energy.add(std::make_shared<SelfPenetrationTerm>(*collision, cloud), options.weights.self_penetration);
     Points3 object_points(0, 3);
-    for (int index : farthest_point_sampling(object.surface.points, 256, 0)) {
-      object_points.conservativeResize(object_points.rows() + 1, 3);
-      object_points.row(object_points.rows() - 1) = object.surface.points.row(index);
-    }
+    if (object.surface.points.rows() > 0)
+      for (int index : farthest_point_sampling(object.surface.points, 256, 0)) {
+        object_points.conservativeResize(object_points.rows() + 1, 3);
+        object_points.row(object_points.rows() - 1) = object.surface.points.row(index);
+      }
     energy.add(std::make_shared<ObjectInHandTerm>(*collision, object_points), options.weights.object_in_hand);
   }
   if (options.palm)
@@ -67,6 +70,8 @@ GraspEnergy build_energy(const HandModel& hand, const SynthesisObject& object, c
   }
   return energy;
 }
+
+namespace {
 
 void check_options(const HandModel& hand, const SynthesisObject& object, const SynthesisOptions& options) {
   require_input(options.num_grasps > 0, "synthesis: the number of grasps must be positive (got " +
@@ -202,7 +207,7 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   const PalmFrame palm = estimate_palm_frame(hand);
   const std::shared_ptr<const HandCollisionModel> collision =
       options.link_penetration ? HandCollisionModel::shared(hand) : nullptr;
-  const GraspEnergy energy = build_energy(hand, object, palm, options, collision.get());
+  const GraspEnergy energy = build_synthesis_energy(hand, object, palm, options, collision.get());
   const ContactCandidates candidates =
       options.contact_file.empty()
           ? ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed)

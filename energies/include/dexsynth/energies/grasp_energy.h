@@ -28,6 +28,9 @@ struct ContactCandidates {
   int num_fingers() const { return static_cast<int>(per_finger.size()); }
   /// The contact set picking candidate choice[f] on finger f.
   std::vector<LinkPoint> select(const std::vector<int>& choice) const;
+  /// Per finger, the candidate nearest the object's surface (least |distance|; the first of ties) with the
+  /// links at `data`'s pose: where a refinement from a given configuration starts.
+  std::vector<int> nearest_to_surface(const HandData& data, const ObjectField& object) const;
 };
 
 /// Weights of the default terms. The residuals are squared, so distances enter as m^2: the contact
@@ -72,6 +75,9 @@ class GraspEnergy {
   int num_residuals(int num_contacts) const;
   int num_terms() const { return static_cast<int>(terms_.size()); }
   std::vector<std::string> term_names() const;
+  /// Term i (in order of addition) and its weight: what a per-term breakdown evaluates.
+  const EnergyTerm& term(int i) const { return *terms_[i].term; }
+  double weight(int i) const { return terms_[i].weight; }
   const HandModel& hand() const { return hand_; }
   const ObjectField& object() const { return object_; }
 

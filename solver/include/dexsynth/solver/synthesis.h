@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 
 #include "dexsynth/energies/grasp_energy.h"
+#include "dexsynth/energies/hand_collision.h"
 #include "dexsynth/geometry/shape.h"
 #include "dexsynth/solver/solvers.h"
 
@@ -109,6 +110,13 @@ using ProgressCallback = std::function<void(int, int)>;
 /// tiny next to the fingers, a NaN initial q, contradictory constraints) naming the option.
 SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
                            const SynthesisOptions& options, const ProgressCallback& progress = {});
+
+/// The energy `synthesize` minimises, in its order: the default terms, the link-penetration terms (when
+/// `collision` is given: self-penetration of the hand's cloud, 256 farthest-point object samples inside
+/// the hand), then the palm and table constraints of `options`.
+GraspEnergy build_synthesis_energy(const HandModel& hand, const SynthesisObject& object,
+                                   const PalmFrame& palm, const SynthesisOptions& options,
+                                   const HandCollisionModel* collision);
 
 /// The initialiser alone (exposed for tests and the D(R,O) hook): an independent q.
 Eigen::VectorXd initial_configuration(const HandModel& hand, const PalmFrame& palm,
