@@ -184,6 +184,33 @@ TEST(DroTabletop, OrientationsRunTopDownToSideAboveTheTable) {
   EXPECT_EQ(synthesised.top.size(), 2u);
 }
 
+// One input per orientation: each is refined from where it is (not turned) under its own palm direction and
+// the table, which is what one `refine` call with that palm constraint and table gives, bit for bit.
+TEST(DroTabletop, OneInputPerOrientationEqualsRefineUnderEachDirection) {
+  const HandModel& hand = hand_named("allegro_right");
+  const SynthesisResult& grasps = sphere_grasps(hand);
+  TabletopOptions options;
+  options.orientations = 3;
+  options.top = 3;
+  options.refine.synthesis.threads = 1;
+  std::vector<RefineInput> inputs;
+  for (int i = 0; i < 3; ++i) inputs.push_back(RefineInput::configuration(grasps.grasps[i].q_full));
+  const TabletopResult result = tabletop(hand, sphere().view(), inputs, options);
+  ASSERT_EQ(result.candidates.grasps.size(), 3u);
+  const double table = sphere().surface.points.col(2).minCoeff();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(result.candidates.grasps[i].start_q_full, grasps.grasps[i].q_full);
+    RefineOptions alone = options.refine;
+    alone.synthesis.palm = PalmConstraint{result.palm_directions_W[i], options.palm_cone_degrees};
+    alone.synthesis.table = TableConstraint{Eigen::Vector3d::UnitZ(), table};
+    const RefinedGrasp expected = refine(hand, sphere().view(), inputs[i], alone);
+    EXPECT_EQ(result.candidates.grasps[i].grasp.q_full, expected.grasp.q_full) << "orientation " << i;
+    EXPECT_EQ(result.candidates.grasps[i].ranking_energy, expected.ranking_energy);
+  }
+  inputs.pop_back();  // two inputs for three orientations
+  EXPECT_THROW(tabletop(hand, sphere().view(), inputs, options), InputError);
+}
+
 // --- files
 
 std::filesystem::path temporary(const std::string& name) {
