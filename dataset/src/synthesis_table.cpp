@@ -63,6 +63,8 @@ SynthesisTarget load_synthesis_target(const std::string& source, const std::stri
                                       std::uint64_t seed, const std::filesystem::path& grid_file) {
   ObjectOptions object_options;
   object_options.grid_file = grid_file;
+  // Without a run's own file, the user's grid cache: a mesh seen before loads in milliseconds.
+  if (grid_file.empty()) object_options.grid_cache_directory = default_grid_cache_directory();
   const bool is_file = std::filesystem::exists(source);
   const bool procedural = !is_file && source.find(':') != std::string::npos;
   // A procedural shape's distance is analytic: its grid would be built for nothing.

@@ -1,5 +1,7 @@
 #include "dexsynth/geometry/distance_grid.h"
 
+#include <unistd.h>
+
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -103,8 +105,10 @@ void DistanceGrid::save(const std::filesystem::path& path) const {
   header.payload_bytes = data_.size() * sizeof(float);
   header.checksum = fnv1a(data_.data(), header.payload_bytes);
   std::filesystem::path temporary = path;
-  temporary +=
-      ".tmp" + std::to_string(static_cast<unsigned long long>(fnv1a(&header, sizeof header) & 0xffffff));
+  // The process id too: two processes caching the same mesh at once write their own temporaries.
+  temporary += ".tmp" +
+               std::to_string(static_cast<unsigned long long>(fnv1a(&header, sizeof header) & 0xffffff)) +
+               "-" + std::to_string(::getpid());
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     require_input(out.good(),

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <numbers>
 #include <numeric>
 #include <regex>
@@ -218,8 +220,17 @@ ObjectModel ObjectModel::build(std::vector<TriangleMesh> pieces, const std::stri
   model.data_ = data;
   if (options.build_grid) {
     std::error_code error;
-    if (!options.grid_file.empty() && std::filesystem::exists(options.grid_file, error)) {
-      model.grid_ = std::make_shared<DistanceGrid>(DistanceGrid::load(options.grid_file, hash, options.grid));
+    std::filesystem::path grid_file = options.grid_file;
+    bool cached = false;
+    if (grid_file.empty() && !options.grid_cache_directory.empty()) {
+      char name[96];
+      std::snprintf(name, sizeof name, "%016llx-%.6g-%.6g.grid", static_cast<unsigned long long>(hash),
+                    options.grid.cell_size, options.grid.padding);
+      grid_file = options.grid_cache_directory / name;
+      cached = true;
+    }
+    if (!grid_file.empty() && std::filesystem::exists(grid_file, error)) {
+      model.grid_ = std::make_shared<DistanceGrid>(DistanceGrid::load(grid_file, hash, options.grid));
       data->grid_loaded = true;
     } else {
       const ObjectModel& exact = model;
@@ -229,10 +240,28 @@ ObjectModel ObjectModel::build(std::vector<TriangleMesh> pieces, const std::stri
             return exact.signed_distance(p, &gradient);
           },
           hash));
-      if (!options.grid_file.empty()) model.grid_->save(options.grid_file);
+      if (!cached && !grid_file.empty()) model.grid_->save(grid_file);
+      if (cached) {
+        // The cache is an optimisation: a folder that cannot be made or written leaves the grid in memory.
+        std::filesystem::create_directories(options.grid_cache_directory, error);
+        try {
+          model.grid_->save(grid_file);
+        } catch (const InputError&) {
+        }
+      }
     }
   }
   return model;
+}
+
+std::filesystem::path default_grid_cache_directory() {
+  if (const char* set = std::getenv("DEXSYNTH_CACHE_DIR"); set && *set)
+    return std::string(set) == "off" ? std::filesystem::path() : std::filesystem::path(set);
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg)
+    return std::filesystem::path(xdg) / "dexsynth";
+  if (const char* home = std::getenv("HOME"); home && *home)
+    return std::filesystem::path(home) / ".cache" / "dexsynth";
+  return {};
 }
 
 namespace {

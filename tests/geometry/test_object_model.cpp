@@ -5,6 +5,8 @@
 #include <cmath>
 #include <fstream>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
 
@@ -212,6 +214,43 @@ TEST(ObjectModel, CachedGridOnProceduralSphere) {
   const double expected = model.signed_distance(far);
   EXPECT_GE(model.cached_signed_distance(far) + 1e-6, expected);
   EXPECT_LT(model.cached_signed_distance(far), 1.02 * expected);
+}
+
+// The grid cache folder: the first load builds and saves under the mesh's hash, the next loads that file
+// (the same distances), another cell size gets its own file, and a folder that cannot be made is no error.
+TEST(ObjectModel, GridCacheFolderBuildsOnceAndLoadsAfter) {
+  const std::filesystem::path folder =
+      std::filesystem::temp_directory_path() / ("dexsynth_test_grid_cache_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(folder);
+  ObjectOptions options;
+  options.grid.cell_size = 0.005;
+  options.grid_cache_directory = folder;
+  const ProceduralShape shape = ProceduralShape::capsule(0.02, 0.05);
+  const ObjectModel built = ObjectModel::procedural(shape, 32, options);
+  EXPECT_FALSE(built.grid_loaded_from_file());
+  auto files = [&] {
+    int n = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(folder))
+      n += entry.path().extension() == ".grid";
+    return n;
+  };
+  ASSERT_EQ(files(), 1);
+  const ObjectModel loaded = ObjectModel::procedural(shape, 32, options);
+  EXPECT_TRUE(loaded.grid_loaded_from_file());
+  Random random(2);
+  for (int i = 0; i < 100; ++i) {
+    const Eigen::Vector3d p = 0.06 * random.unit_vector();
+    EXPECT_EQ(built.cached_signed_distance(p), loaded.cached_signed_distance(p));
+  }
+  ObjectOptions finer = options;
+  finer.grid.cell_size = 0.004;
+  EXPECT_FALSE(ObjectModel::procedural(shape, 32, finer).grid_loaded_from_file());
+  EXPECT_EQ(files(), 2);
+  ObjectOptions unwritable = options;
+  unwritable.grid_cache_directory =
+      folder / (std::filesystem::directory_iterator(folder)->path().filename().string()) / "sub";
+  EXPECT_FALSE(ObjectModel::procedural(shape, 32, unwritable).grid_loaded_from_file());
+  std::filesystem::remove_all(folder);
 }
 
 TEST(ObjectModel, GridFileRoundTripAndRefusal) {

@@ -60,6 +60,11 @@ struct ObjectOptions {
   /// When set: load the grid from this file if it exists (refusing a mismatched one), else build it and
   /// save it there. Empty: build in memory.
   std::filesystem::path grid_file;
+  /// When set and grid_file is not: the grid's file in this folder, named by the mesh's content hash and
+  /// the grid options, loaded when there, else built and saved there (an unwritable folder only skips the
+  /// saving). A mesh seen before then costs no grid build. default_grid_cache_directory() is what the
+  /// commands use.
+  std::filesystem::path grid_cache_directory;
   /// Convex pieces from this file (every o/g group a piece) instead of looking beside the mesh.
   std::filesystem::path convex_pieces_file;
   /// Look for collision/contact*.stl and collision/vhacd.obj beside the mesh file.
@@ -67,6 +72,10 @@ struct ObjectOptions {
   /// Far-field threshold of the hierarchical winding number (node distance / node radius).
   double winding_accuracy = 2.5;
 };
+
+/// $DEXSYNTH_CACHE_DIR, else $XDG_CACHE_HOME/dexsynth, else $HOME/.cache/dexsynth; empty (no caching) when
+/// DEXSYNTH_CACHE_DIR is set to "off" or none of them can be found.
+std::filesystem::path default_grid_cache_directory();
 
 struct ConvexPieces {
   std::vector<TriangleMesh> pieces;  ///< closed convex meshes in O
