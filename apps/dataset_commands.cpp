@@ -27,8 +27,8 @@ namespace fs = std::filesystem;
 /// Under mpirun: this rank's shard (refusing --shard as well); else the --shard given.
 Shard resolve_shard(const std::string& shard_text, bool& under_mpi) {
   under_mpi = ProcessGroup::launched_by_mpi();
-  if (!under_mpi) return shard_text.empty() ? Shard{} : Shard::parse(shard_text);
-  require_input(shard_text.empty(), "--shard: not with mpirun, where each rank is a shard already");
+  if (!under_mpi) return shard_text.empty() ? Shard{} : as_usage([&] { return Shard::parse(shard_text); });
+  require_usage(shard_text.empty(), "--shard: not with mpirun, where each rank is a shard already");
   ProcessGroup& world = ProcessGroup::world();
   return Shard{world.rank(), world.size()};
 }
@@ -71,7 +71,7 @@ void add_build_command(CLI::App* dataset) {
       "Generate --grasps-per-object grasps for every object into OUT/grasps.h5. Chunks are written as they "
       "finish: after a crash or kill, the same command resumes where it stopped. Same seed, same bytes, on "
       "any number of threads, shards (--shard i/N, e.g. a Slurm job array) or MPI ranks (mpirun -np K)");
-  build->add_option("--hand", b->hand, "Hand URDF")->required();
+  build->add_option("--hand", b->hand, "Hand URDF")->required()->check(existing_file());
   build
       ->add_option(
           "--objects", b->objects,
@@ -92,6 +92,11 @@ void add_build_command(CLI::App* dataset) {
   build->add_flag("--quiet", b->quiet, "No progress line (shown on a terminal only, anyway)");
   build->add_flag("--progress", b->progress, "Progress line even when stderr is not a terminal");
   build->callback([b] {
+    require_usage(b->grasps_per_object >= 1,
+                  "--grasps-per-object: " + std::to_string(b->grasps_per_object) + " must be >= 1");
+    require_usage(b->chunk_size >= 1, "--chunk-size: " + std::to_string(b->chunk_size) + " must be >= 1");
+    require_usage(!fs::exists(b->out) || fs::is_directory(b->out),
+                  "--out '" + b->out + "': exists and is not a folder");
     BuildOptions options;
     options.hand_urdf = b->hand;
     options.objects = resolve_objects(b->objects);
@@ -100,7 +105,7 @@ void add_build_command(CLI::App* dataset) {
     options.seed = b->seed;
     options.distance = b->synthesis.distance;
     options.synthesis = make_synthesis_options(b->synthesis);
-    bool under_mpi = false;
+    bool under_mpi = false;  // resolve_shard below: a malformed --shard is a usage error
     options.shard = resolve_shard(b->shard, under_mpi);
     options.merge = !under_mpi;
     const bool root = options.shard.index == 0 || !under_mpi;
@@ -160,13 +165,14 @@ void add_filter_command(CLI::App* dataset) {
       "Test every grasp of a dataset file in simulation and write the kept ones with their results, "
       "post-simulation q and object pose; resumable and shardable like build");
   filter->add_option("--in", f->in, "Dataset file (grasps.h5 of a build, or the output of another filter)")
-      ->required();
+      ->required()
+      ->check(existing_file());
   filter->add_option("--out", f->out, "Output file (parts go to OUT.parts/ until it is written)")->required();
   add_protocol_options(filter, f->protocol);
   filter->add_option("--keep", f->keep, "Rows to keep: filter (the protocol's dataset filter), success, all")
       ->check(CLI::IsMember({"filter", "success", "all"}))
       ->capture_default_str();
-  filter->add_option("--hand", f->hand, "Hand URDF (default: the dataset's hand_urdf attribute)");
+  filter->add_option("--hand", f->hand, "Hand URDF (default: the dataset's hand_urdf attribute)")->check(existing_file());
   filter->add_option("--part-size", f->part_size, "Grasps per part file")->capture_default_str();
   filter
       ->add_option("--max-per-object", f->max_per_object,
@@ -181,6 +187,11 @@ void add_filter_command(CLI::App* dataset) {
   add_fast_paths_flag(filter, f->no_fast_paths);
   filter->callback([f] {
     apply_fast_paths_flag(f->no_fast_paths);
+    require_usage(f->part_size >= 1, "--part-size: " + std::to_string(f->part_size) + " must be >= 1");
+    require_usage(f->threads >= 0, "--threads: " + std::to_string(f->threads) + " must be >= 0 (0: all cores)");
+    require_usage(f->max_per_object >= 0,
+                  "--max-per-object: " + std::to_string(f->max_per_object) + " must be >= 0 (0: all)");
+    require_writable_output(f->out, "--out");
     FilterOptions options;
     options.protocol = make_protocol(f->protocol);
     options.validate = make_validate_options(f->protocol);
@@ -224,14 +235,15 @@ void add_stats_command(CLI::App* dataset) {
       "stats",
       "Per object and in total: grasps, diversity (mean std of q), energy, contact gap, penetration, "
       "success and yield per protocol; a markdown table on stdout (plots: scripts/plot_dataset.py)");
-  stats->add_option("file", s->in, "Dataset file")->required();
+  stats->add_option("file", s->in, "Dataset file")->required()->check(existing_file());
   stats->add_option("--csv", s->csv, "Also write the table as CSV here");
   stats->callback([s] {
-    const DatasetStats result = dataset_stats(read_table(s->in));
+    if (!s->csv.empty()) require_writable_output(s->csv, "--csv");
+    const DatasetStats result = as_file_error(s->in, [&] { return dataset_stats(read_table(s->in)); });
     std::cout << stats_markdown(result);
     if (!s->csv.empty()) {
       std::ofstream out(s->csv);
-      require_input(out.good(), "--csv '" + s->csv + "': cannot write");
+      require_usage(out.good(), "--csv '" + s->csv + "': cannot write");
       out << stats_csv(result);
     }
   });
@@ -247,7 +259,7 @@ void add_export_command(CLI::App* dataset) {
       "export",
       "Write a dataset in another layout: dro = the D(R,O) Grasp code's torch file {'info': ..., "
       "'metadata': [(q, object_name, robot_name), ...]} (needs python3-torch)");
-  exporter->add_option("--in", e->in, "Dataset file")->required();
+  exporter->add_option("--in", e->in, "Dataset file")->required()->check(existing_file());
   exporter->add_option("--out", e->out, "Output file (.pt)")->required();
   exporter->add_option("--format", e->format, "Layout")->check(CLI::IsMember({"dro"}))->capture_default_str();
   exporter->add_option("--robot-name", e->robot_name, "robot_name in the file (default: the hand's name)");
@@ -256,7 +268,7 @@ void add_export_command(CLI::App* dataset) {
       ->check(CLI::IsMember({"q", "q_final"}))
       ->capture_default_str();
   exporter->callback([e] {
-    require_input(fs::exists(e->in), "--in '" + e->in + "': no such file");
+    require_usage(fs::exists(e->in), "--in '" + e->in + "': no such file");
     require_writable_output(e->out, "--out");
     const fs::path script = find_script("export_dro.py");
     std::vector<std::string> words = {"/usr/bin/python3", script.string(), e->in, e->out, "--q", e->q};

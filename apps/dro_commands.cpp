@@ -35,7 +35,7 @@ struct LoadedInputs {
 LoadedInputs load_inputs(const HandModel& hand, const std::string& path, const std::string& object_cloud) {
   LoadedInputs loaded;
   const std::string where = "--in '" + path + "'";
-  require_input(std::filesystem::exists(path), where + ": no such file");
+  require_usage(std::filesystem::exists(path), where + ": no such file");
   // File errors name the file; prefixed with the option they came from.
   auto with_option = [](const auto& read) {
     try {
@@ -76,14 +76,14 @@ LoadedInputs load_inputs(const HandModel& hand, const std::string& path, const s
 dro::Multilateration parse_multilateration(const std::string& text) {
   if (text == "closed-form") return dro::Multilateration::kClosedForm;
   if (text == "robust") return dro::Multilateration::kRobust;
-  throw InputError("--multilateration: '" + text + "' is not closed-form or robust");
+  throw UsageError("--multilateration: '" + text + "' is not closed-form or robust");
 }
 
 dro::IkSolver parse_ik(const std::string& text) {
   if (text == "gauss-newton") return dro::IkSolver::kGaussNewton;
   if (text == "nlopt") return dro::IkSolver::kNlopt;
   if (text == "ipopt") return dro::IkSolver::kIpopt;
-  throw InputError("--ik: '" + text + "' is not gauss-newton, nlopt or ipopt");
+  throw UsageError("--ik: '" + text + "' is not gauss-newton, nlopt or ipopt");
 }
 
 /// Rotation angle between two rotations, degrees.
@@ -169,15 +169,17 @@ void add_refine_command(CLI::App& app) {
       "Refine D(R,O) matrices, target robot points or rough grasps into grasps: multilateration, per-link "
       "Kabsch, joints by linearised least squares, then the DFC energies of `generate` with contacts from "
       "the nearest candidates; writes the grasp file format of `generate` (validate and dataset read it)");
-  command->add_option("--hand", args->hand, "Hand URDF")->required();
+  command->add_option("--hand", args->hand, "Hand URDF")->required()->check(existing_file());
   command->add_option("--object", args->object, "Object mesh (OBJ, STL, PLY) or a procedural spec")
-      ->required();
+      ->required()
+      ->check(object_argument());
   command
       ->add_option(
           "--in", args->in,
           "MATRICES.h5 (`distances`, `object_points`), MATRICES.npy (with --object-cloud), POINTS.h5 "
           "(`points`) or GRASPS.h5 (`q`, `joint_names`); docs/FORMAT.md")
-      ->required();
+      ->required()
+      ->check(existing_file());
   command->add_option("--object-cloud", args->object_cloud,
                       "For a .npy matrix: the object points .npy (N_O x 3 or n x N_O x 3); default "
                       "<in stem>.object_points.npy");
@@ -217,16 +219,16 @@ void add_refine_command(CLI::App& app) {
   command->callback([args] {
     const HandModel hand = HandModel::from_urdf(args->hand);
     dro::RefineOptions options;
-    options.synthesis = make_synthesis_options(args->synthesis);
+    options.synthesis = as_usage([&] { return make_synthesis_options(args->synthesis); });
     options.synthesis.seed = args->seed;
     options.multilateration.method = parse_multilateration(args->multilateration);
     options.recovery.solver = parse_ik(args->ik);
     options.recovery.robust_fit = !args->plain_fit;
     options.target_weight = args->target_weight;
     options.contact_passes = args->contact_passes;
-    require_input(args->target_weight >= 0 && std::isfinite(args->target_weight),
+    require_usage(args->target_weight >= 0 && std::isfinite(args->target_weight),
                   "--target-weight: must be a finite number >= 0");
-    require_input(args->contact_passes >= 1, "--contact-passes: must be >= 1");
+    require_usage(args->contact_passes >= 1, "--contact-passes: must be >= 1");
     require_writable_output(args->out, "--out");
     const LoadedInputs loaded = load_inputs(hand, args->in, args->object_cloud);
     require_input(!loaded.inputs.empty(), "--in '" + args->in + "': holds no inputs");
@@ -322,9 +324,9 @@ void add_dro_subcommands(CLI::App& app) {
   auto m = std::make_shared<MatrixArgs>();
   CLI::App* matrix = dro_command->add_subcommand(
       "matrix", "The exact D(R,O) matrix of every grasp on a seeded object cloud (optionally with noise)");
-  matrix->add_option("--hand", m->hand, "Hand URDF")->required();
-  matrix->add_option("--object", m->object, "Object mesh or procedural spec")->required();
-  matrix->add_option("--in", m->in, "Grasps HDF5 (`q`, `joint_names`)")->required();
+  matrix->add_option("--hand", m->hand, "Hand URDF")->required()->check(existing_file());
+  matrix->add_option("--object", m->object, "Object mesh or procedural spec")->required()->check(object_argument());
+  matrix->add_option("--in", m->in, "Grasps HDF5 (`q`, `joint_names`)")->required()->check(existing_file());
   matrix->add_option("--out", m->out, "MATRICES.h5 (every field) or MATRICES.npy (+ .object_points.npy)")
       ->required();
   matrix->add_option("--points", m->points, "Object points per cloud")->capture_default_str();
@@ -340,9 +342,9 @@ void add_dro_subcommands(CLI::App& app) {
   matrix->add_option("--corrupt-offset", m->corrupt_offset, "m")->capture_default_str();
   matrix->add_flag("--float32", m->float32, "Write float32 (default float64)");
   matrix->callback([m] {
-    require_input(m->points >= 4, "--points: at least 4");
-    require_input(m->noise >= 0 && std::isfinite(m->noise), "--noise: must be >= 0");
-    require_input(m->corrupt >= 0 && m->corrupt <= 1, "--corrupt: must be within [0, 1]");
+    require_usage(m->points >= 4, "--points: at least 4");
+    require_usage(m->noise >= 0 && std::isfinite(m->noise), "--noise: must be >= 0");
+    require_usage(m->corrupt >= 0 && m->corrupt <= 1, "--corrupt: must be within [0, 1]");
     const HandModel hand = HandModel::from_urdf(m->hand);
     const GraspSet grasps = read_grasp_file(m->in);
     check_joint_names(grasps, hand, "--in '" + m->in + "'");
@@ -384,8 +386,8 @@ void add_dro_subcommands(CLI::App& app) {
   CLI::App* perturb = dro_command->add_subcommand(
       "perturb",
       "Rough starts: every grasp's base moved and turned, its joints moved (seeded), as a grasp file");
-  perturb->add_option("--hand", p->hand, "Hand URDF")->required();
-  perturb->add_option("--in", p->in, "Grasps HDF5 (`q`, `joint_names`)")->required();
+  perturb->add_option("--hand", p->hand, "Hand URDF")->required()->check(existing_file());
+  perturb->add_option("--in", p->in, "Grasps HDF5 (`q`, `joint_names`)")->required()->check(existing_file());
   perturb->add_option("--out", p->out, "Grasps HDF5")->required();
   perturb->add_option("--translation", p->translation, "Base offset, m, in a random direction")
       ->capture_default_str();

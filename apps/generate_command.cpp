@@ -29,12 +29,13 @@ void add_generate_command(CLI::App& app) {
       "generate",
       "Synthesise grasps: initialise around the object, explore (annealing with contact switches), refine "
       "with Ipopt or NLopt; writes q (full joint vector) and every energy term to an HDF5 file");
-  command->add_option("--hand", args->hand, "Hand URDF")->required();
+  command->add_option("--hand", args->hand, "Hand URDF")->required()->check(existing_file());
   command
       ->add_option("--object", args->object,
                    "Object mesh (OBJ, STL, PLY) or a procedural spec such as sphere:0.04, box:0.05,0.05,0.1, "
                    "cylinder:0.03,0.1")
-      ->required();
+      ->required()
+      ->check(object_argument());
   command->add_option("-n,--num-grasps", args->num_grasps, "Number of grasps")->capture_default_str();
   command->add_option("--seed", args->seed, "Seed of every random choice")->capture_default_str();
   command->add_option("--out", args->out, "Output HDF5 file (written when the run ends, atomically)")
@@ -42,12 +43,13 @@ void add_generate_command(CLI::App& app) {
   add_synthesis_options(command, args->synthesis);
   command->add_flag("--quiet", args->quiet, "No progress line (it is shown only on a terminal anyway)");
   command->callback([args] {
-    const HandModel hand = HandModel::from_urdf(args->hand);
+    require_usage(args->num_grasps > 0, "-n/--num-grasps: " + std::to_string(args->num_grasps) + " must be >= 1");
     SynthesisOptions options = make_synthesis_options(args->synthesis);
+    require_writable_output(args->out, "--out");
+    const HandModel hand = HandModel::from_urdf(args->hand);
     options.num_grasps = args->num_grasps;
     options.seed = args->seed;
-    // Fail on an unwritable output now, not after the run.
-    require_writable_output(args->out, "--out");
+    // An unwritable output failed above, before any file was read, not after the run.
     const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed);
 
     ProgressLine progress("generate", "grasps", show_progress(args->quiet, false));

@@ -127,7 +127,7 @@ void add_hand_commands(CLI::App& app) {
   auto info_args = std::make_shared<InfoArgs>();
   CLI::App* info =
       hand->add_subcommand("info", "Joints (names, limits, mimic), links, tip links and DOF counts");
-  info->add_option("urdf", info_args->urdf, "Hand URDF file")->required();
+  info->add_option("urdf", info_args->urdf, "Hand URDF file")->required()->check(existing_file());
   info->add_flag("--json", info_args->json, "Print one JSON object instead of text");
   info->callback([info_args] {
     const HandModel model = HandModel::from_urdf(info_args->urdf);
@@ -144,7 +144,7 @@ void add_hand_commands(CLI::App& app) {
   auto fk_args = std::make_shared<FkArgs>();
   CLI::App* fk = hand->add_subcommand(
       "fk", "World pose (position, quaternion w,x,y,z) of every link for a configuration");
-  fk->add_option("urdf", fk_args->urdf, "Hand URDF file")->required();
+  fk->add_option("urdf", fk_args->urdf, "Hand URDF file")->required()->check(existing_file());
   auto* q_option = fk->add_option("--q", fk_args->q,
                                   "Comma-separated full q: x,y,z,roll,pitch,yaw, then the URDF joints in the "
                                   "order of `hand info` (metres, radians)");
@@ -156,7 +156,7 @@ void add_hand_commands(CLI::App& app) {
                "--q holds the independent coordinates (mimic followers left out) instead of the full vector");
   fk->add_flag("--json", fk_args->json, "Print one JSON object instead of text");
   fk->callback([fk_args] {
-    require_input(fk_args->canonical || !fk_args->q.empty(), "hand fk: give --q or --canonical");
+    require_usage(fk_args->canonical || !fk_args->q.empty(), "hand fk: give --q or --canonical");
     const HandModel model = HandModel::from_urdf(fk_args->urdf);
     Eigen::VectorXd q_full;
     if (fk_args->canonical) {
@@ -165,7 +165,7 @@ void add_hand_commands(CLI::App& app) {
       const std::vector<double> values = parse_numbers(fk_args->q, "--q");
       const Eigen::VectorXd given = Eigen::Map<const Eigen::VectorXd>(values.data(), values.size());
       const int expected = fk_args->independent ? model.num_independent() : model.num_full();
-      require_input(given.size() == expected, "--q: hand '" + model.name() + "' needs " +
+      require_usage(given.size() == expected, "--q: hand '" + model.name() + "' needs " +
                                                   std::to_string(expected) +
                                                   (fk_args->independent ? " independent" : " full") +
                                                   " values, got " + std::to_string(given.size()));

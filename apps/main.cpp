@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "cli_parsing.h"
 #include "commands.h"
 #include "dexsynth/core/error.h"
 
@@ -20,10 +21,15 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
-    return app.exit(error);
-  } catch (const dexsynth::InputError& error) {
+    // --help and --version end here with status 0; a malformed command line with 2 (CLI11's own codes,
+    // 104 to 114, say nothing a caller can rely on).
+    return app.exit(error) == 0 ? 0 : 2;
+  } catch (const dexsynth::cli::UsageError& error) {
     std::cerr << "dexsynth: error: " << error.what() << "\n";
     return 2;
+  } catch (const dexsynth::InputError& error) {
+    std::cerr << "dexsynth: error: " << error.what() << "\n";
+    return 1;
   } catch (const std::exception& error) {
     std::cerr << "dexsynth: internal error: " << error.what() << "\n";
     return 1;

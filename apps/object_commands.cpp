@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_parsing.h"
 #include "commands.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/geometry/object_model.h"
@@ -109,13 +110,15 @@ void add_object_commands(CLI::App& app) {
       "info", "Pieces, watertight or not and why, volume, mass, centre of mass, bounding box, convex pieces");
   info->add_option("mesh", info_args->mesh,
                    "Mesh file (OBJ, STL, PLY) or a procedural spec, e.g. sphere:0.05")
-      ->required();
+      ->required()
+      ->check(object_argument());
   info->add_option("--density", info_args->density, "Density in kg/m^3 (default 500)");
   info->add_option("--scale", info_args->scale, "Multiply every coordinate (default 1)");
   info->add_flag("--recenter", info_args->recenter, "Move the centre of mass to the origin");
   info->add_flag("--json", info_args->json, "Print one JSON object instead of text");
   info->callback([info_args] {
-    require_input(std::isfinite(info_args->density) && info_args->density > 0, "--density must be positive");
+    require_usage(std::isfinite(info_args->density) && info_args->density > 0, "--density must be positive");
+    require_usage(std::isfinite(info_args->scale) && info_args->scale != 0, "--scale: must be finite and non-zero");
     ObjectOptions options;
     options.build_grid = false;
     options.scale.setConstant(info_args->scale);
@@ -135,7 +138,7 @@ void add_object_commands(CLI::App& app) {
   auto sdf_args = std::make_shared<SdfArgs>();
   CLI::App* sdf = object->add_subcommand(
       "sdf", "Signed distance and outward gradient: one 'x y z' per line in, one 'distance nx ny nz' out");
-  sdf->add_option("mesh", sdf_args->mesh, "Mesh file or procedural spec")->required();
+  sdf->add_option("mesh", sdf_args->mesh, "Mesh file or procedural spec")->required()->check(object_argument());
   sdf->add_option("--points", sdf_args->points,
                   "Text file with one 'x y z' per line (metres); '-' reads stdin")
       ->required();
@@ -146,11 +149,13 @@ void add_object_commands(CLI::App& app) {
   sdf->add_option("--scale", sdf_args->scale, "Multiply every coordinate (default 1)");
   sdf->add_flag("--recenter", sdf_args->recenter, "Move the centre of mass to the origin first");
   sdf->callback([sdf_args] {
+    require_usage(std::isfinite(sdf_args->scale) && sdf_args->scale != 0, "--scale: must be finite and non-zero");
+    require_usage(std::isfinite(sdf_args->cell_size) && sdf_args->cell_size > 0, "--cell-size: must be positive");
     std::ifstream file;
     std::istream* in = &std::cin;
     if (sdf_args->points != "-") {
       file.open(sdf_args->points);
-      require_input(file.good(), "--points: cannot open '" + sdf_args->points + "'");
+      require_usage(file.good(), "--points: cannot open '" + sdf_args->points + "'");
       in = &file;
     }
     std::vector<Eigen::Vector3d> points;
@@ -194,7 +199,7 @@ void add_object_commands(CLI::App& app) {
   CLI::App* grid_error = object->add_subcommand(
       "grid-error",
       "Error of the cached grid against the exact query near the surface (a Markdown table row each)");
-  grid_error->add_option("meshes", error_args->meshes, "Mesh files or procedural specs")->required();
+  grid_error->add_option("meshes", error_args->meshes, "Mesh files or procedural specs")->required()->check(object_argument());
   grid_error->add_option("--cell-size", error_args->cell_size, "Grid cell size in metres");
   grid_error->add_option("--band", error_args->band, "Only points within this distance of the surface (m)");
   grid_error->add_option("--points", error_args->points, "Points drawn per object");

@@ -2,6 +2,7 @@
 // The protocol flags of `dexsynth validate|render|heuristic-grasps` and `dexsynth dataset filter`, and
 // their --no-fastpaths.
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -14,14 +15,14 @@ namespace dexsynth::cli {
 
 struct ProtocolArgs {
   std::string protocol = "paper";
-  double density = -1.0, mass = -1.0;
+  double density = NAN, mass = NAN;  ///< NaN: not given
   std::vector<std::string> overrides;
 };
 
 /// Registers --protocol, --density, --mass, --override and a footer listing every preset's constants.
 void add_protocol_options(CLI::App* command, ProtocolArgs& args);
 Protocol make_protocol(const ProtocolArgs& args);
-/// The controller overrides; throws InputError naming a malformed --override.
+/// The controller overrides; throws UsageError naming a malformed --override.
 ValidateOptions make_validate_options(const ProtocolArgs& args);
 
 /// Registers --no-fastpaths: MuJoCo's own code instead of dexsynth's faster evaluation of it

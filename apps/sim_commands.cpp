@@ -9,6 +9,7 @@
 #include <tbb/info.h>
 
 #include "commands.h"
+#include "cli_parsing.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/random.h"
 #include "dexsynth/io/grasp_file.h"
@@ -28,14 +29,15 @@ struct CommonArgs {
 };
 
 void add_common(CLI::App* command, CommonArgs& args) {
-  command->add_option("--hand", args.hand, "Hand URDF")->required();
+  command->add_option("--hand", args.hand, "Hand URDF")->required()->check(existing_file());
   command
       ->add_option(
           "--object", args.object,
           "Object: a mesh file (simulated through its shipped convex pieces, else its convex hull), a "
           "procedural spec such as sphere:0.04, a folder of piece files, or an object folder with "
           "collision/ (ContactDB layout)")
-      ->required();
+      ->required()
+      ->check(object_argument());
   add_protocol_options(command, args.protocol);
 }
 
@@ -57,9 +59,18 @@ void add_protocol_options(CLI::App* command, ProtocolArgs& args) {
 
 Protocol make_protocol(const ProtocolArgs& args) {
   Protocol protocol = Protocol::preset(args.protocol);
-  if (args.density > 0.0) protocol.density = args.density;
-  if (args.mass > 0.0) protocol.object_mass = args.mass;
-  protocol.validate();
+  // A value given must be used or refused, never ignored.
+  if (!std::isnan(args.density)) {
+    require_usage(std::isfinite(args.density) && args.density > 0.0,
+                  "--density: " + std::to_string(args.density) + " must be a positive number (kg/m^3)");
+    protocol.density = args.density;
+  }
+  if (!std::isnan(args.mass)) {
+    require_usage(std::isfinite(args.mass) && args.mass > 0.0,
+                  "--mass: " + std::to_string(args.mass) + " must be a positive number (kg)");
+    protocol.object_mass = args.mass;
+  }
+  as_usage([&] { protocol.validate(); });
   return protocol;
 }
 
@@ -67,10 +78,10 @@ ValidateOptions make_validate_options(const ProtocolArgs& args) {
   ValidateOptions options;
   for (const std::string& item : args.overrides) {
     const size_t equal = item.find('=');
-    require_input(equal != std::string::npos && equal > 0,
+    require_usage(equal != std::string::npos && equal > 0,
                   "--override: expected JOINT=+1|-1|0, got '" + item + "'");
     const std::string value = item.substr(equal + 1);
-    require_input(value == "1" || value == "+1" || value == "-1" || value == "0",
+    require_usage(value == "1" || value == "+1" || value == "-1" || value == "0",
                   "--override " + item + ": direction must be +1, -1 or 0");
     options.controller.overrides[item.substr(0, equal)] = std::stoi(value);
   }
@@ -102,7 +113,8 @@ void add_sim_commands(CLI::App& app) {
   add_common(validate, v->common);
   validate
       ->add_option("--in", v->in, "Grasps: HDF5 with `q` (n x num_full float64) and attribute `joint_names`")
-      ->required();
+      ->required()
+      ->check(existing_file());
   validate->add_option("--out", v->out, "Results HDF5 (input q, success, per-grasp diagnostics, protocol)")
       ->required();
   validate->add_option("--threads", v->threads, "Worker threads (0: all cores); results do not depend on it");
@@ -114,17 +126,21 @@ void add_sim_commands(CLI::App& app) {
   add_fast_paths_flag(validate, v->no_fast_paths);
   validate->callback([v] {
     apply_fast_paths_flag(v->no_fast_paths);
+    // The command line first (status 2), then the files (status 1).
+    require_usage(v->threads >= 0, "--threads: " + std::to_string(v->threads) + " must be >= 0 (0: all cores)");
+    const Protocol protocol = make_protocol(v->common.protocol);
+    ValidateOptions options = make_validate_options(v->common.protocol);
+    require_writable_output(v->out, "--out");
+    if (!v->mjcf.empty()) require_writable_output(v->mjcf, "--mjcf");
     const HandModel hand = HandModel::from_urdf(v->common.hand);
     const SimObject object = load_sim_object(v->common.object);
-    const Protocol protocol = make_protocol(v->common.protocol);
     GraspSet grasps = read_grasp_file(v->in);
     check_joint_names(grasps, hand, "--in '" + v->in + "'");
-    ValidateOptions options = make_validate_options(v->common.protocol);
     options.run_all_directions = v->all_directions;
     const SimScene scene = SimScene::build(hand, object, protocol);
     if (!v->mjcf.empty()) {
       std::ofstream file(v->mjcf);
-      require_input(static_cast<bool>(file), "--mjcf: cannot write '" + v->mjcf + "'");
+      require_usage(static_cast<bool>(file), "--mjcf: cannot write '" + v->mjcf + "'");
       file << scene.mjcf();
     }
     const auto start = std::chrono::steady_clock::now();
@@ -158,7 +174,7 @@ void add_sim_commands(CLI::App& app) {
   CLI::App* render =
       app.add_subcommand("render", "PNG of a grasp (hand collision geometry and object), 3 views");
   add_common(render, r->common);
-  render->add_option("--in", r->in, "Grasps HDF5 (as for validate)")->required();
+  render->add_option("--in", r->in, "Grasps HDF5 (as for validate)")->required()->check(existing_file());
   render->add_option("--index", r->index, "Which grasp (row of q)");
   render->add_option("--out", r->out, "PNG file")->required();
   render->add_option("--size", r->size, "Pixels per view");
@@ -166,12 +182,14 @@ void add_sim_commands(CLI::App& app) {
   add_fast_paths_flag(render, r->no_fast_paths);
   render->callback([r] {
     apply_fast_paths_flag(r->no_fast_paths);
+    require_usage(r->size >= 16 && r->size <= 8192, "--size: " + std::to_string(r->size) + " must be within [16, 8192]");
+    const Protocol protocol = make_protocol(r->common.protocol);
+    require_writable_output(r->out, "--out");
     const HandModel hand = HandModel::from_urdf(r->common.hand);
     const SimObject object = load_sim_object(r->common.object);
-    const Protocol protocol = make_protocol(r->common.protocol);
     const GraspSet grasps = read_grasp_file(r->in);
     check_joint_names(grasps, hand, "--in '" + r->in + "'");
-    require_input(r->index >= 0 && r->index < grasps.q.rows(),
+    require_usage(r->index >= 0 && r->index < grasps.q.rows(),
                   "--index " + std::to_string(r->index) + ": the file has " +
                       std::to_string(grasps.q.rows()) + " grasps");
     RenderOptions options;
@@ -211,9 +229,12 @@ void add_sim_commands(CLI::App& app) {
   heuristic->add_option("--max-angle", h->max_angle,
                         "Largest roll/pitch/yaw of the hand about the object, rad");
   heuristic->callback([h] {
+    require_usage(h->count >= 1, "--count: " + std::to_string(h->count) + " must be >= 1");
+    const Protocol protocol = make_protocol(h->common.protocol);
+    require_writable_output(h->out, "--out");
     const HandModel hand = HandModel::from_urdf(h->common.hand);
     const SimObject object = load_sim_object(h->common.object);
-    const SimScene scene = SimScene::build(hand, object, make_protocol(h->common.protocol));
+    const SimScene scene = SimScene::build(hand, object, protocol);
     Random random(h->seed);
     GraspSet grasps;
     grasps.joint_names = hand.full_joint_names();

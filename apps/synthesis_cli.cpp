@@ -36,18 +36,18 @@ std::string weight_defaults() {
 
 void set_weight(EnergyWeights& weights, const std::string& item) {
   const size_t equal = item.find('=');
-  require_input(equal != std::string::npos && equal > 0, "--weight: expected TERM=VALUE, got '" + item + "'");
+  require_usage(equal != std::string::npos && equal > 0, "--weight: expected TERM=VALUE, got '" + item + "'");
   const std::string name = item.substr(0, equal), value = item.substr(equal + 1);
   for (const auto& [known, field] : weight_fields()) {
     if (known != name) continue;
     char* end = nullptr;
     const double number = std::strtod(value.c_str(), &end);
-    require_input(!value.empty() && *end == '\0' && std::isfinite(number) && number >= 0.0,
+    require_usage(!value.empty() && *end == '\0' && std::isfinite(number) && number >= 0.0,
                   "--weight " + name + ": '" + value + "' is not a finite number >= 0");
     weights.*field = number;
     return;
   }
-  throw InputError("--weight: unknown term '" + name + "' (terms: " + weight_defaults() + ")");
+  throw UsageError("--weight: unknown term '" + name + "' (terms: " + weight_defaults() + ")");
 }
 
 }  // namespace
@@ -91,11 +91,19 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
 }
 
 SynthesisOptions make_synthesis_options(const SynthesisArgs& args) {
+  // Checked here, before any file is read, as well as by synthesize(): a bad value is a usage error.
+  require_usage(args.threads >= 0, "--threads: " + std::to_string(args.threads) + " must be >= 0 (0: all cores)");
+  require_usage(args.candidates >= 1, "--candidates: " + std::to_string(args.candidates) + " must be >= 1");
+  require_usage(args.explore_steps >= -1,
+                "--explore-steps: " + std::to_string(args.explore_steps) + " must be >= 0");
+  require_usage(std::isfinite(args.palm_cone) && args.palm_cone >= 0 && args.palm_cone <= 180,
+                "--palm-cone: " + std::to_string(args.palm_cone) + " must be within [0, 180] degrees");
+  require_usage(!std::isinf(args.table_height), "--table: must be a finite height");
   SynthesisOptions options;
   options.threads = args.threads;
   options.candidates_per_finger = args.candidates;
   if (!args.contact_file.empty()) {
-    require_input(std::filesystem::exists(args.contact_file),
+    require_usage(std::filesystem::exists(args.contact_file),
                   "--contacts '" + args.contact_file + "': no such file");
     options.contact_file = std::filesystem::absolute(args.contact_file);
   }
@@ -108,13 +116,13 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args) {
   } else if (args.solver.rfind("nlopt:", 0) == 0) {
     options.solver = RefinementSolver::kNlopt;
     options.nlopt.algorithm = args.solver.substr(6);
-    check_nlopt_algorithm(options.nlopt.algorithm);
+    as_usage([&] { check_nlopt_algorithm(options.nlopt.algorithm); });
   } else {
-    throw InputError("--solver: '" + args.solver + "' is not ipopt, nlopt:ALGORITHM or explore-only");
+    throw UsageError("--solver: '" + args.solver + "' is not ipopt, nlopt:ALGORITHM or explore-only");
   }
   for (const std::string& item : args.ipopt_options) {
     const size_t equal = item.find('=');
-    require_input(equal != std::string::npos && equal > 0,
+    require_usage(equal != std::string::npos && equal > 0,
                   "--ipopt-option: expected NAME=VALUE, got '" + item + "'");
     const std::string name = item.substr(0, equal), value = item.substr(equal + 1);
     char* end = nullptr;
@@ -131,7 +139,11 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args) {
   }
   for (const std::string& item : args.weights) set_weight(options.weights, item);
   if (!args.palm_direction.empty())
-    options.palm = PalmConstraint{parse_vector3(args.palm_direction, "--palm-direction"), args.palm_cone};
+  {
+    const Eigen::Vector3d direction = parse_vector3(args.palm_direction, "--palm-direction");
+    require_usage(direction.norm() > 1e-9, "--palm-direction: '" + args.palm_direction + "' is the zero vector");
+    options.palm = PalmConstraint{direction, args.palm_cone};
+  }
   if (std::isfinite(args.table_height))
     options.table = TableConstraint{Eigen::Vector3d::UnitZ(), args.table_height};
   return options;

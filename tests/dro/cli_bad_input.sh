@@ -1,6 +1,6 @@
 #!/bin/bash
-# `dexsynth refine` and `dexsynth dro matrix` on bad input: exit status 2, a message naming the input and
-# the field, and no output file. Usage: cli_bad_input.sh DEXSYNTH_BINARY (DEXSYNTH_ASSETS set).
+# `dexsynth refine` and `dexsynth dro matrix` on bad input: exit status 2 for a bad command line, 1 for a
+# bad file (docs/RELIABILITY.md), a message naming the input and the field, and no output file. Usage: cli_bad_input.sh DEXSYNTH_BINARY (DEXSYNTH_ASSETS set).
 set -u
 BIN=$1
 ASSETS=${DEXSYNTH_ASSETS:?set DEXSYNTH_ASSETS}
@@ -15,16 +15,16 @@ failures=0
 "$BIN" dro matrix --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/g.h5" --out "$WORK/m.npy" > /dev/null
 [[ -f $WORK/m.h5 && -f $WORK/m.npy && -f $WORK/m.object_points.npy ]] || { echo "setup failed"; exit 1; }
 
-# expect_error OUT WORD... -- COMMAND...: exit status 2, every WORD in stderr, OUT not created.
+# expect_error STATUS OUT WORD... -- COMMAND...: exit status STATUS, every WORD in stderr, OUT not created.
 expect_error() {
-  local out=$1
-  shift
+  local expected=$1 out=$2
+  shift 2
   local words=()
   while [[ $1 != -- ]]; do words+=("$1"); shift; done
   shift
   "$@" > /dev/null 2> "$WORK/stderr"
   local status=$?
-  if [[ $status != 2 ]]; then echo "FAIL (status $status, expected 2): $*"; cat "$WORK/stderr"; failures=$((failures + 1)); fi
+  if [[ $status != "$expected" ]]; then echo "FAIL (status $status, expected $expected): $*"; cat "$WORK/stderr"; failures=$((failures + 1)); fi
   for word in "${words[@]}"; do
     grep -qF -- "$word" "$WORK/stderr" || { echo "FAIL: '$word' not in: $(cat "$WORK/stderr")"; failures=$((failures + 1)); }
   done
@@ -33,22 +33,22 @@ expect_error() {
 }
 
 OUT=$WORK/out.h5
-expect_error "$OUT" "m.h5" "hand" "allegro_right" -- \
+expect_error 1 "$OUT" "m.h5" "hand" "allegro_right" -- \
   "$BIN" refine --hand "$BARRETT" --object sphere:0.04 --in "$WORK/m.h5" --out "$OUT"
-expect_error "$OUT" "object_points" "do not match" -- \
+expect_error 1 "$OUT" "object_points" "do not match" -- \
   "$BIN" refine --hand "$ALLEGRO" --object sphere:0.08 --in "$WORK/m.h5" --out "$OUT"
-expect_error "$OUT" "--in" "no such file" -- \
+expect_error 2 "$OUT" "--in" "no such file" -- \
   "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/missing.h5" --out "$OUT"
-expect_error "$OUT" "--multilateration" -- \
+expect_error 2 "$OUT" "--multilateration" -- \
   "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/m.h5" --multilateration fast --out "$OUT"
-expect_error "$OUT" "--target-weight" -- \
+expect_error 2 "$OUT" "--target-weight" -- \
   "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/m.h5" --target-weight -1 --out "$OUT"
-expect_error "$WORK/n.h5" "--noise" -- \
+expect_error 2 "$WORK/n.h5" "--noise" -- \
   "$BIN" dro matrix --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/g.h5" --noise -0.001 --out "$WORK/n.h5"
-expect_error "$WORK/n.h5" "joint" -- \
+expect_error 1 "$WORK/n.h5" "joint" -- \
   "$BIN" dro matrix --hand "$BARRETT" --object sphere:0.04 --in "$WORK/g.h5" --out "$WORK/n.h5"
 rm "$WORK/m.object_points.npy"
-expect_error "$OUT" "object cloud" "m.object_points.npy" -- \
+expect_error 1 "$OUT" "object cloud" "m.object_points.npy" -- \
   "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/m.npy" --out "$OUT"
 # And the good case writes a grasp file that validate reads.
 "$BIN" refine --hand "$ALLEGRO" --object sphere:0.04 --in "$WORK/m.h5" --quiet --out "$OUT" || failures=$((failures + 1))
