@@ -60,6 +60,11 @@ void check(herr_t status, const std::string& what) {
   if (status < 0) throw std::runtime_error("HDF5: " + what + " failed");
 }
 
+/// A read that fails is a bad file (truncated, corrupt), not a broken program.
+void check_read(herr_t status, const std::string& what) {
+  if (status < 0) throw InputError(what + " failed (a truncated or corrupt file)");
+}
+
 Handle open_hdf5(const std::filesystem::path& path) {
   silence();
   require_input(std::filesystem::exists(path), quoted(path) + ": no such file");
@@ -88,15 +93,20 @@ NdArray read_dataset(hid_t file, const std::string& name, const std::string& whe
   H5Sget_simple_extent_dims(space, dims, nullptr);
   NdArray array;
   std::size_t count = 1;
+  // A corrupt header can claim any size: refuse more than 2^31 values before allocating them.
+  constexpr std::size_t kMaxValues = std::size_t{1} << 31;
   for (int k = 0; k < rank; ++k) {
     array.shape.push_back(dims[k]);
+    require_input(dims[k] == 0 || count <= kMaxValues / dims[k],
+                  where + ": dataset '" + name + "' claims more than 2^31 values (a corrupt file)");
     count *= dims[k];
   }
   array.float32 = type_class == H5T_FLOAT && H5Tget_size(type) == 4;
   array.values.resize(count);
   if (count > 0)
-    check(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, array.values.data()),
-          "reading '" + name + "'");
+    require_input(
+        H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, array.values.data()) >= 0,
+        where + ": dataset '" + name + "': the values cannot be read (a truncated or corrupt file)");
   return array;
 }
 
@@ -113,13 +123,13 @@ std::optional<std::vector<std::string>> read_strings(hid_t file, const char* nam
     Handle memory(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(memory, H5T_VARIABLE);
     H5Tset_cset(memory, H5Tget_cset(type));
-    check(H5Aread(attribute, memory, pointers.data()), std::string("reading attribute ") + name);
+    check_read(H5Aread(attribute, memory, pointers.data()), std::string("reading attribute ") + name);
     for (char* p : pointers) values.emplace_back(p ? p : "");
     H5Dvlen_reclaim(memory, space, H5P_DEFAULT, pointers.data());
   } else {
     const std::size_t size = H5Tget_size(type);
     std::vector<char> buffer(size * count + 1, '\0');
-    check(H5Aread(attribute, type, buffer.data()), std::string("reading attribute ") + name);
+    check_read(H5Aread(attribute, type, buffer.data()), std::string("reading attribute ") + name);
     for (hssize_t i = 0; i < count; ++i) {
       std::string value(buffer.data() + i * size, size);
       value.erase(value.find_last_not_of('\0') + 1);
@@ -180,10 +190,16 @@ NdArray read_npy(const std::filesystem::path& path) {
   const std::string where = quoted(path);
   std::ifstream in(path, std::ios::binary);
   require_input(static_cast<bool>(in), where + ": cannot open");
+  // Every length in the header is checked against the bytes the file has before anything is allocated:
+  // a corrupt or hostile header can claim any size.
+  std::error_code size_error;
+  const std::uintmax_t file_size = std::filesystem::file_size(path, size_error);
+  require_input(!size_error, where + ": cannot tell its size (" + size_error.message() + ")");
   char magic[8];
   in.read(magic, 8);
   require_input(in && std::memcmp(magic, "\x93NUMPY", 6) == 0, where + ": not a NumPy .npy file");
   const int major = static_cast<unsigned char>(magic[6]);
+  require_input(major >= 1 && major <= 3, where + ": format version " + std::to_string(major) + " (expected 1 to 3)");
   std::uint32_t header_length = 0;
   if (major == 1) {
     unsigned char bytes[2];
@@ -195,6 +211,10 @@ NdArray read_npy(const std::filesystem::path& path) {
     header_length =
         bytes[0] | (bytes[1] << 8) | (bytes[2] << 16) | (static_cast<std::uint32_t>(bytes[3]) << 24);
   }
+  const std::uintmax_t data_offset = (major == 1 ? 10u : 12u) + std::uintmax_t{header_length};
+  require_input(static_cast<bool>(in) && data_offset <= file_size,
+                where + ": truncated header (" + std::to_string(header_length) + " bytes claimed, the file has " +
+                    std::to_string(file_size) + ")");
   std::string header(header_length, '\0');
   in.read(header.data(), header_length);
   require_input(static_cast<bool>(in), where + ": truncated header");
@@ -210,11 +230,26 @@ NdArray read_npy(const std::filesystem::path& path) {
                 where + ": header has no 'shape'");
   NdArray array;
   array.float32 = descr == "<f4";
-  std::stringstream shape_text(match[1].str());
+  const std::string shape_field = match[1].str();
+  std::stringstream shape_text(shape_field);
+  const std::size_t element_size = array.float32 ? 4 : 8;
+  const std::uintmax_t data_bytes = file_size - data_offset;
   std::size_t count = 1;
   for (std::string item; std::getline(shape_text, item, ',');) {
-    if (item.find_first_not_of(" ") == std::string::npos) continue;
-    array.shape.push_back(std::stoull(item));
+    const std::size_t first = item.find_first_not_of(" ");
+    if (first == std::string::npos) continue;
+    const std::size_t last = item.find_last_not_of(" ");
+    const std::string digits = item.substr(first, last - first + 1);
+    require_input(!digits.empty() && digits.size() <= 18 &&
+                      digits.find_first_not_of("0123456789") == std::string::npos,
+                  where + ": 'shape' (" + shape_field + ") has '" + digits + "', not a size");
+    array.shape.push_back(std::stoull(digits));
+    require_input(array.shape.size() <= 3,
+                  where + ": rank " + std::to_string(array.shape.size()) + "+ (expected 1 to 3)");
+    // No overflow: each size is below 10^18 and the running product stays within the file's bytes.
+    require_input(array.shape.back() == 0 || count <= data_bytes / element_size / array.shape.back(),
+                  where + ": 'shape' (" + shape_field + ") needs more than the " + std::to_string(data_bytes) +
+                      " bytes of data the file has (truncated data)");
     count *= array.shape.back();
   }
   require_input(array.shape.size() >= 1 && array.shape.size() <= 3,
