@@ -1,6 +1,7 @@
 #include "dexsynth/io/grasp_file.h"
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <stdexcept>
 
@@ -15,18 +16,23 @@ namespace {
 
 using namespace hdf5_detail;
 
-std::optional<std::vector<std::string>> find_strings(hid_t object, const char* name) {
+std::optional<std::vector<std::string>> find_strings(hid_t object, const char* name,
+                                                     const std::filesystem::path& path) {
   if (H5Aexists(object, name) <= 0) return std::nullopt;
   Handle attribute(H5Aopen(object, name, H5P_DEFAULT), H5Aclose);
   if (!attribute.ok()) return std::nullopt;
-  return read_strings(attribute);
+  try {
+    return read_strings(attribute);
+  } catch (const std::exception& error) {
+    throw InputError("'" + path.string() + "', attribute '" + name + "': " + error.what());
+  }
 }
 
 Handle open_file(const std::filesystem::path& path) {
   silence_hdf5();
   require_input(std::filesystem::exists(path), "grasp file '" + path.string() + "': no such file");
   const hid_t id = H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  require_input(id >= 0, "grasp file '" + path.string() + "': not an HDF5 file");
+  require_input(id >= 0, "grasp file '" + path.string() + "': not an HDF5 file (or truncated)");
   return Handle(id, H5Fclose);
 }
 
@@ -47,15 +53,21 @@ Eigen::MatrixXd read_matrix(const std::filesystem::path& path, const std::string
   hsize_t dims[2] = {1, 1};
   H5Sget_simple_extent_dims(space, dims, nullptr);
   const hsize_t rows = rank == 0 ? 1 : dims[0], cols = rank == 2 ? dims[1] : 1;
+  // A corrupt header can claim any size: refuse what could not be a grasp file before allocating it.
+  constexpr hsize_t kMaxValues = hsize_t{1} << 31;
+  require_input(cols == 0 || rows <= kMaxValues / cols,
+                where + ": " + std::to_string(rows) + " x " + std::to_string(cols) +
+                    " values, more than the 2^31 a file can be read with");
   RowMatrixXd buffer(rows, cols);
   if (rows * cols > 0)
-    check(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where);
+    require_input(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()) >= 0,
+                  where + ": the values cannot be read (a truncated or corrupt file)");
   return buffer;
 }
 
 std::string read_string_attribute(const std::filesystem::path& path, const std::string& name) {
   Handle file = open_file(path);
-  const auto values = find_strings(file, name.c_str());
+  const auto values = find_strings(file, name.c_str(), path);
   require_input(values && !values->empty(), "'" + path.string() + "': no string attribute '" + name + "'");
   return values->front();
 }
@@ -71,13 +83,13 @@ GraspSet read_grasp_file(const std::filesystem::path& path) {
     Handle space(H5Dget_space(dataset), H5Sclose);
     require_input(H5Tget_class(type) == H5T_FLOAT && H5Sget_simple_extent_ndims(space) == 2,
                   "grasp file '" + path.string() + "': dataset 'q' must be a 2-D float array (n x num_full)");
-    auto names = find_strings(file, "joint_names");
-    if (!names) names = find_strings(dataset, "joint_names");
+    auto names = find_strings(file, "joint_names", path);
+    if (!names) names = find_strings(dataset, "joint_names", path);
     require_input(names.has_value(), "grasp file '" + path.string() +
                                          "': no string attribute 'joint_names' (the q_full joint order)");
     grasps.joint_names = *names;
-    if (auto hand = find_strings(file, "hand"); hand && !hand->empty()) grasps.hand = hand->front();
-    if (auto object = find_strings(file, "object"); object && !object->empty())
+    if (auto hand = find_strings(file, "hand", path); hand && !hand->empty()) grasps.hand = hand->front();
+    if (auto object = find_strings(file, "object", path); object && !object->empty())
       grasps.object = object->front();
   }
   grasps.q = read_matrix(path, "q");
@@ -85,6 +97,14 @@ GraspSet read_grasp_file(const std::filesystem::path& path) {
                 "grasp file '" + path.string() + "': 'q' has " + std::to_string(grasps.q.cols()) +
                     " columns but 'joint_names' lists " + std::to_string(grasps.joint_names.size()) +
                     " joints");
+  // A NaN or infinite joint value is no grasp: refused here, naming the row and the joint, rather than
+  // simulated or refined into a result that looks like one.
+  for (Eigen::Index i = 0; i < grasps.q.rows(); ++i)
+    for (Eigen::Index j = 0; j < grasps.q.cols(); ++j)
+      require_input(std::isfinite(grasps.q(i, j)),
+                    "grasp file '" + path.string() + "': q[" + std::to_string(i) + ", " + std::to_string(j) +
+                        "] (grasp " + std::to_string(i) + ", joint '" + grasps.joint_names[j] + "') is " +
+                        std::to_string(grasps.q(i, j)));
   return grasps;
 }
 
