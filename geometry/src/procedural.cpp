@@ -334,17 +334,29 @@ ProceduralShape ProceduralShape::parse(const std::string& spec) {
     require_input(values.size() == count, "procedural object '" + spec + "': " + name + " takes " +
                                               std::to_string(count) + " values (" + form + ")");
   };
-  if (name == "sphere") return expect(1, "radius"), sphere(values[0]);
+  // The shapes' own checks ("radius must be positive") name the spec they came from.
+  auto named = [&](auto make) {
+    try {
+      return make();
+    } catch (const InputError& error) {
+      throw InputError("procedural object '" + spec + "': " + error.what());
+    }
+  };
+  if (name == "sphere") return expect(1, "radius"), named([&] { return sphere(values[0]); });
   if (name == "box")
-    return expect(3, "x,y,z edge lengths"), box(Eigen::Vector3d(values[0], values[1], values[2]));
-  if (name == "cylinder") return expect(2, "radius,length"), cylinder(values[0], values[1]);
-  if (name == "capsule") return expect(2, "radius,length"), capsule(values[0], values[1]);
+    return expect(3, "x,y,z edge lengths"),
+           named([&] { return box(Eigen::Vector3d(values[0], values[1], values[2])); });
+  if (name == "cylinder") return expect(2, "radius,length"), named([&] { return cylinder(values[0], values[1]); });
+  if (name == "capsule") return expect(2, "radius,length"), named([&] { return capsule(values[0], values[1]); });
   if (name == "ellipsoid")
-    return expect(3, "semi-axes a,b,c"), ellipsoid(Eigen::Vector3d(values[0], values[1], values[2]));
-  if (name == "torus") return expect(2, "major radius,minor radius"), torus(values[0], values[1]);
+    return expect(3, "semi-axes a,b,c"),
+           named([&] { return ellipsoid(Eigen::Vector3d(values[0], values[1], values[2])); });
+  if (name == "torus")
+    return expect(2, "major radius,minor radius"), named([&] { return torus(values[0], values[1]); });
   if (name == "superquadric")
-    return expect(5, "a,b,c,e1,e2"),
-           superquadric(Eigen::Vector3d(values[0], values[1], values[2]), values[3], values[4]);
+    return expect(5, "a,b,c,e1,e2"), named([&] {
+             return superquadric(Eigen::Vector3d(values[0], values[1], values[2]), values[3], values[4]);
+           });
   throw InputError("procedural object '" + spec + "': unknown shape '" + name +
                    "' (sphere, box, cylinder, capsule, ellipsoid, torus, superquadric)");
 }

@@ -62,6 +62,19 @@ TriangleMesh merge_meshes(const std::vector<TriangleMesh>& meshes) {
 
 namespace {
 
+/// No graspable object, in any unit, reaches a million units from its origin; a coordinate that does is a
+/// corrupt file, and left in it would make every later step (hull, volume, distance grid) meaningless
+/// (1e30 turns a cube "flat" in double precision) or exhaust memory.
+constexpr double kMaxCoordinate = 1e6;
+
+void require_within_range(const Eigen::Vector3d& p, const std::string& what) {
+  if (p.cwiseAbs().maxCoeff() <= kMaxCoordinate) return;
+  std::ostringstream text;
+  text << what << " at (" << p.x() << ", " << p.y() << ", " << p.z() << ") is beyond +-" << kMaxCoordinate
+       << " (a corrupt file, or wrong units)";
+  throw InputError(text.str());
+}
+
 void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent_transform,
                     const Eigen::Vector3d& scale, const std::string& file,
                     std::vector<TriangleMesh>& pieces) {
@@ -76,6 +89,8 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
       require_input(piece.vertices.row(v).allFinite(), "mesh '" + file + "': vertex " + std::to_string(v) +
                                                            " of piece '" + source.mName.C_Str() +
                                                            "' is not finite (NaN or infinity)");
+      require_within_range(piece.vertices.row(v).transpose(), "mesh '" + file + "': vertex " + std::to_string(v) +
+                                                                  " of piece '" + source.mName.C_Str() + "'");
     }
     int num_triangles = 0;
     for (unsigned f = 0; f < source.mNumFaces; ++f) num_triangles += source.mFaces[f].mNumIndices == 3;
@@ -124,6 +139,7 @@ std::vector<TriangleMesh> read_obj_vertices_and_faces(const std::filesystem::pat
       p = p.cwiseProduct(scale);
       require_input(p.allFinite(), where + ": vertex " + std::to_string(vertices.size()) +
                                        " is not finite (NaN or infinity)");
+      require_within_range(p, where + ": vertex " + std::to_string(vertices.size()));
       vertices.push_back(p);
     } else if (tag == "o" || tag == "g") {
       if (!piece_faces.back().empty()) piece_faces.emplace_back(), piece_names.emplace_back();
