@@ -25,6 +25,7 @@ add_subdirectory(solver)
 add_subdirectory(dro)
 add_subdirectory(sim)
 add_subdirectory(dataset)
+add_subdirectory(reliability)
 
 # A user's project finds the installed package and links the modules (tests/consumer).
 add_test(NAME install_and_consume

@@ -1,0 +1,8 @@
+# Reliability under bad input and faults (docs/RELIABILITY.md).
+
+# The command line on the bad inputs of bad_inputs.tsv (made at run time by make_bad_inputs.sh): the
+# table's exit status, a clear message naming the input and field, and no output left behind.
+add_test(NAME reliability_bad_inputs
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.sh $<TARGET_FILE:dexsynth>
+          ${PROJECT_SOURCE_DIR}/assets/demo_hand/demo_hand.urdf ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.tsv)
+set_tests_properties(reliability_bad_inputs PROPERTIES TIMEOUT 900)
