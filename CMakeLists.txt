@@ -18,6 +18,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(DEXSYNTH_BUILD_TESTS "Build the unit tests" ON)
 option(DEXSYNTH_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
+# libFuzzer targets of the file readers (fuzz/; clang++ only; scripts/fuzz.sh configures build-fuzz/).
+option(DEXSYNTH_FUZZ "Build the libFuzzer targets in fuzz/ (needs CMAKE_CXX_COMPILER=clang++)" OFF)
 # The heavy optional parts stay behind these options so the core builds and tests without them. Those not
 # written yet say so when turned on instead of silently building nothing.
 # MPI is on when Open MPI is installed (scripts/install-deps.sh installs it), like rendering in sim/.
@@ -74,6 +76,9 @@ if(DEXSYNTH_BUILD_TESTS)
 endif()
 if(DEXSYNTH_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(DEXSYNTH_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dexsynth/assets)

@@ -298,16 +298,15 @@ void write_atomically(const std::filesystem::path& path,
     write(temporary);
     const int descriptor = ::open(temporary.c_str(), O_RDONLY);
     if (descriptor < 0 || ::fsync(descriptor) != 0) {
-      const std::string reason = std::strerror(errno);
+      const int reason = errno;
       if (descriptor >= 0) ::close(descriptor);
-      throw std::runtime_error("'" + temporary.string() + "': flushing to disk failed: " + reason);
+      throw std::system_error(reason, std::generic_category(), "'" + temporary.string() + "': flushing to disk failed");
     }
     ::close(descriptor);
     std::error_code error;
     std::filesystem::rename(temporary, path, error);
     if (error)
-      throw std::runtime_error("renaming '" + temporary.string() + "' to '" + path.string() +
-                               "' failed: " + error.message());
+      throw std::system_error(error, "renaming '" + temporary.string() + "' to '" + path.string() + "' failed");
   } catch (...) {
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);
@@ -325,7 +324,10 @@ void write_atomically(const std::filesystem::path& path,
 void write_table(const std::filesystem::path& path, const Table& table) {
   write_atomically(path, [&](const std::filesystem::path& temporary) {
     Hdf5Writer writer(temporary);
-    for (const auto& [name, array] : table.arrays) {
+    for (const auto& entry : table.arrays) {
+      // Not a structured binding: clang 14 (the fuzz and sanitizer builds) cannot capture one in the lambda.
+      const std::string& name = entry.first;
+      const Array& array = entry.second;
       if (array.rank == 2) {
         if (array.type() == Array::Type::kFloat64)
           writer.write(name, Eigen::MatrixXd(array.matrix()));

@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# Fuzzes the readers of user files with libFuzzer (fuzz/, docs/RELIABILITY.md): configures build-fuzz/
+# with clang++ and -fsanitize=fuzzer-no-link,address,undefined (UB aborts, leaks are reported), builds the
+# targets, seeds each corpus from the project's assets/, the shared assets ($DEXSYNTH_ASSETS, read in
+# place, never copied into the repository) and files the program writes (grasp, results, matrix files of
+# tests/reliability/make_bad_inputs.sh, made with build/apps/dexsynth), runs each target for SECONDS and
+# reports executions, corpus size and findings. A finding's input is kept in build-fuzz/artifacts/TARGET/.
+# Usage: scripts/fuzz.sh SECONDS [TARGET...]   (default: every target; SECONDS 0: build and seed only)
+set -euo pipefail
+seconds=${1:?usage: scripts/fuzz.sh SECONDS [TARGET...]}
+shift
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=$root/build-fuzz
+all=(fuzz_urdf fuzz_mesh_obj fuzz_mesh_stl fuzz_mesh_ply fuzz_grasp_file fuzz_table fuzz_dro_matrix)
+targets=("$@")
+[[ $# -gt 0 ]] || targets=("${all[@]}")
+assets=${DEXSYNTH_ASSETS:-$root/../shared/assets}
+flags="-O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
+launcher=()
+command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+
+if [[ ! -f $out/build.ninja ]]; then
+  mkdir -p "$out"
+  cmake -S "$root" -B "$out" -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
+    "${launcher[@]}" -DDEXSYNTH_FUZZ=ON -DDEXSYNTH_BUILD_TESTS=OFF -DDEXSYNTH_BUILD_BENCHMARKS=OFF \
+    -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
+    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
+    > "$out/configure.log" 2>&1 || { tail -20 "$out/configure.log"; exit 1; }
+fi
+ninja -C "$out" "${targets[@]}"
+
+# --- seed corpora (rebuilt each time; what the fuzzer added before is kept in corpus/TARGET/) ---
+seeds=$out/seeds
+rm -rf "$seeds"
+mkdir -p "$seeds"/{urdf,obj,stl,ply,h5,dro}
+cp "$root"/assets/demo_hand/*.urdf "$seeds/urdf/"
+if [[ -d $assets/hands ]]; then
+  find "$assets/hands" -name '*.urdf' -size -200k | while read -r f; do ln -sf "$f" "$seeds/urdf/$(basename "$(dirname "$f")")-$(basename "$f")"; done
+  # Small meshes only: libFuzzer mutates best below a few tens of kB.
+  find "$assets" -name '*.stl' -size -40k | sort | head -40 | while read -r f; do ln -sf "$f" "$seeds/stl/$(echo "$f" | md5sum | head -c 12).stl"; done
+  find "$assets" -name '*.obj' -size -60k | sort | head -20 | while read -r f; do ln -sf "$f" "$seeds/obj/$(echo "$f" | md5sum | head -c 12).obj"; done
+else
+  echo "fuzz: no shared assets at $assets (set DEXSYNTH_ASSETS): seeds from the project only"
+fi
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+dexsynth=${DEXSYNTH:-$root/build/apps/dexsynth}
+if [[ -x $dexsynth ]]; then
+  bash "$root/tests/reliability/make_bad_inputs.sh" "$dexsynth" "$root/assets/demo_hand/demo_hand.urdf" "$work/in" > /dev/null
+  "$dexsynth" validate --hand "$root/assets/demo_hand/demo_hand.urdf" --object sphere:0.03 --in "$work/in/good.h5" \
+    --out "$work/in/results.h5" > /dev/null
+  cp "$work"/in/*.urdf "$seeds/urdf/"
+  cp "$work"/in/*.obj "$seeds/obj/"
+  cp "$work"/in/*.stl "$seeds/stl/"
+  cp "$work"/in/*.ply "$seeds/ply/"
+  cp "$work"/in/*.h5 "$seeds/h5/"
+  # fuzz_dro_matrix: the first byte picks .npy (odd) or .h5 (even).
+  for f in "$work"/in/*.npy; do { printf '\x01'; cat "$f"; } > "$seeds/dro/$(basename "$f")"; done
+  for f in "$work"/in/matrices*.h5; do { printf '\x00'; cat "$f"; } > "$seeds/dro/$(basename "$f")"; done
+else
+  echo "fuzz: no $dexsynth (build it, or set DEXSYNTH): no grasp, results or matrix seeds"
+fi
+# PLY: none among the assets; an ASCII and a binary cube.
+/usr/bin/python3 - "$seeds/ply" << 'PY'
+import sys, struct
+v = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+f = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+head = "ply\nformat %s 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n" \
+       "element face 6\nproperty list uchar int vertex_indices\nend_header\n"
+with open(sys.argv[1] + "/cube_ascii.ply", "w") as out:
+    out.write(head % "ascii" + "".join("%g %g %g\n" % p for p in v) + "".join("4 %d %d %d %d\n" % q for q in f))
+with open(sys.argv[1] + "/cube_binary.ply", "wb") as out:
+    out.write((head % "binary_little_endian").encode())
+    for p in v: out.write(struct.pack("<3f", *p))
+    for q in f: out.write(struct.pack("<B4i", 4, *q))
+PY
+seed_dir() {
+  case $1 in
+    fuzz_urdf) echo urdf ;; fuzz_mesh_obj) echo obj ;; fuzz_mesh_stl) echo stl ;; fuzz_mesh_ply) echo ply ;;
+    fuzz_grasp_file | fuzz_table) echo h5 ;; fuzz_dro_matrix) echo dro ;;
+  esac
+}
+
+# Leak suppressions, each with its reason; none is for dexsynth's code.
+cat > "$out/lsan.txt" << 'SUPP'
+# assimp 5.2.5 (Debian) leaks the meshes of an import that fails (an OBJ face with a bad index, an STL
+# number that does not parse): reproduced with assimp alone (Importer::ReadFile on the inputs kept in
+# tests/reliability/regressions/, nothing of dexsynth). dexsynth reports those files as unreadable.
+leak:libassimp.so
+SUPP
+export LSAN_OPTIONS=suppressions=$out/lsan.txt:print_suppressions=0
+export UBSAN_OPTIONS=print_stacktrace=1
+
+[[ $seconds -gt 0 ]] || exit 0
+status=0
+for target in "${targets[@]}"; do
+  corpus=$out/corpus/$target artifacts=$out/artifacts/$target/
+  mkdir -p "$corpus" "$artifacts"
+  log=$out/$target.log
+  set +e
+  (cd "$out" && timeout $((seconds + 120)) "$out/fuzz/$target" -max_total_time="$seconds" -timeout=20 \
+     -rss_limit_mb=3000 -max_len=65536 -print_final_stats=1 -artifact_prefix="$artifacts" \
+     "$corpus" "$seeds/$(seed_dir "$target")") > "$log" 2>&1
+  result=$?
+  set -e
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  found=$(find "$artifacts" -type f | wc -l)
+  echo "fuzz: $target: ${seconds} s, ${runs:-?} runs, corpus $(find "$corpus" -type f | wc -l) files, exit $result, $found findings in $artifacts"
+  if [[ $result != 0 || $found != 0 ]]; then
+    status=1
+    grep -m3 -E "ERROR: |runtime error|not an InputError|SUMMARY" "$log" | sed 's/^/  /'
+  fi
+done
+exit $status

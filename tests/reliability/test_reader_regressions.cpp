@@ -1,0 +1,80 @@
+// Inputs found by fuzzing (scripts/fuzz.sh), kept in tests/reliability/regressions/ and read by the normal
+// build's readers: each is refused with an InputError naming the file and what is wrong, and no file of
+// that folder makes a reader throw anything else (or crash, under scripts/sanitize.sh asan).
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "dexsynth/core/error.h"
+#include "dexsynth/geometry/triangle_mesh.h"
+#include "dexsynth/io/grasp_file.h"
+#include "dexsynth/io/hdf5_table.h"
+#include "dexsynth/kinematics/hand_model.h"
+#include "test_support.h"
+
+namespace dexsynth {
+namespace {
+
+const std::filesystem::path kFolder = std::filesystem::path(DEXSYNTH_SOURCE_DIR) / "tests/reliability/regressions";
+
+std::string refusal(const std::function<void()>& read) {
+  try {
+    read();
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "accepted";
+}
+
+// assimp 5.2.5 leaks the meshes of this failed import (fuzz_mesh_obj); the fallback OBJ reader then finds
+// line 527 naming vertex 128 when 127 `v` lines came before it.
+TEST(ReaderRegressions, ObjWithAFaceBeyondTheVerticesNamesTheLine) {
+  const std::filesystem::path file = kFolder / "assimp_leak_bad_face_index.obj";
+  const std::string message = refusal([&] { load_mesh(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("line 527: face refers to vertex 128 but 127 vertices"), std::string::npos) << message;
+}
+
+// An ASCII STL whose third vertex has bytes 0xcf where a number belongs (fuzz_mesh_stl; assimp leaks here too).
+TEST(ReaderRegressions, StlWithAMalformedNumberIsUnreadable) {
+  const std::filesystem::path file = kFolder / "assimp_leak_bad_number.stl";
+  const std::string message = refusal([&] { load_mesh(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("cannot be read"), std::string::npos) << message;
+}
+
+// Every kept input, through the reader of its kind: refused with an InputError or read, nothing else.
+TEST(ReaderRegressions, EveryKeptInputGivesAnInputErrorOrAResult) {
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kFolder)) {
+    const std::filesystem::path& file = entry.path();
+    const std::string extension = file.extension().string();
+    SCOPED_TRACE(file.string());
+    ++files;
+    try {
+      if (extension == ".obj" || extension == ".stl" || extension == ".ply") {
+        load_mesh(file);
+      } else if (extension == ".urdf") {
+        HandModel::from_urdf(file);
+      } else if (extension == ".h5") {
+        try {
+          read_grasp_file(file);
+        } catch (const InputError&) {
+        }
+        read_table(file);
+      } else {
+        ADD_FAILURE() << "no reader for " << extension;
+      }
+    } catch (const InputError&) {
+    } catch (const std::exception& error) {
+      ADD_FAILURE() << "not an InputError: " << error.what();
+    }
+  }
+  EXPECT_GE(files, 2);
+}
+
+}  // namespace
+}  // namespace dexsynth
