@@ -271,9 +271,21 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
       grasp.summary = options.solver == RefinementSolver::kIpopt
                           ? solve_with_ipopt(problem, q, options.ipopt).summary
                           : solve_with_nlopt(problem, q, options.nlopt);
-      if (grasp.summary.final_energy <= current.value || !std::isfinite(current.value)) q = grasp.summary.q;
+      if (!grasp.summary.q.allFinite()) {
+        // A NaN or infinity in the solve (a broken distance query, an overflow) is a failure of this grasp,
+        // reported as such; its q is never taken (it was written out as a NaN grasp before).
+        grasp.summary.converged = false;
+        grasp.summary.status = "non_finite_q (" + grasp.summary.status + "); the explored grasp is kept";
+      } else if (grasp.summary.final_energy <= current.value || !std::isfinite(current.value)) {
+        q = grasp.summary.q;
+      }
     }
     energy.evaluate(q, contacts, data, current, false);
+    if (!std::isfinite(current.value) && grasp.summary.status.rfind("non_finite", 0) != 0) {
+      grasp.summary.converged = false;
+      grasp.summary.status = "non_finite_energy" +
+                             (grasp.summary.status.empty() ? std::string() : " (" + grasp.summary.status + ")");
+    }
     grasp.q_full = hand.full_from_independent(q);
     grasp.energy = current.value;
     grasp.terms = current.term_values;
