@@ -198,7 +198,18 @@ std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path, co
   Assimp::Importer importer;
   // No vertex joining here: assimp's version also splits on normals and UVs, and it would reorder
   // vertices relative to the file; cleaning is the ObjectModel's job.
-  const aiScene* scene = importer.ReadFile(file, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+  // Validated before it is triangulated: assimp 5.2.5's triangulation aborts the process (ai_assert) on a
+  // face without vertices, which a truncated PLY gives (fuzz_mesh_ply). Triangulating after the check
+  // gives the same meshes as the two steps asked of ReadFile together.
+  const aiScene* scene = importer.ReadFile(file, aiProcess_ValidateDataStructure);
+  if (scene != nullptr && scene->mRootNode != nullptr) {
+    for (unsigned m = 0; m < scene->mNumMeshes; ++m)
+      for (unsigned f = 0; f < scene->mMeshes[m]->mNumFaces; ++f)
+        require_input(scene->mMeshes[m]->mFaces[f].mNumIndices > 0 && scene->mMeshes[m]->mFaces[f].mIndices,
+                      "mesh '" + file + "': face " + std::to_string(f) + " of piece '" +
+                          scene->mMeshes[m]->mName.C_Str() + "' has no vertices (a truncated or corrupt file)");
+    scene = importer.ApplyPostProcessing(aiProcess_Triangulate);
+  }
   if (scene == nullptr || scene->mRootNode == nullptr) {
     std::string extension = path.extension().string();
     for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));

@@ -56,10 +56,13 @@ inline std::vector<std::string> read_strings(hid_t attribute) {
   if (H5Tis_variable_str(type) > 0) {
     Handle memory(vlen_utf8(), H5Tclose);
     std::vector<char*> buffer(count, nullptr);
-    check(H5Aread(attribute, memory, buffer.data()), "reading a string attribute");
-    for (char* s : buffer) values.emplace_back(s ? s : "");
+    const herr_t status = H5Aread(attribute, memory, buffer.data());
+    // Reclaimed on failure too: a read that fails part-way has allocated some strings (fuzz_grasp_file).
+    if (status >= 0)
+      for (char* s : buffer) values.emplace_back(s ? s : "");
     Handle dataspace(H5Aget_space(attribute), H5Sclose);
     H5Dvlen_reclaim(memory, dataspace, H5P_DEFAULT, buffer.data());
+    require_input(status >= 0, "a string attribute cannot be read (a truncated or corrupt file)");
   } else {
     const size_t size = H5Tget_size(type);
     std::vector<char> buffer(size * count + 1, '\0');

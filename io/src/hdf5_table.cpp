@@ -34,7 +34,9 @@ std::vector<T> pick(const std::vector<T>& values, Eigen::Index cols, const std::
 template <typename T>
 std::vector<T> read_column(hid_t dataset, hid_t memory, size_t count, const std::string& what) {
   std::vector<T> values(count);
-  if (count > 0) check(H5Dread(dataset, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), what);
+  if (count > 0)
+    require_input(H5Dread(dataset, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0,
+                  what + ": the values cannot be read (a truncated or corrupt file)");
   return values;
 }
 
@@ -52,6 +54,12 @@ Array read_array(hid_t file, const std::string& name, const std::string& where) 
   array.rank = rank;
   array.rows = static_cast<Eigen::Index>(dims[0]);
   array.cols = rank == 2 ? static_cast<Eigen::Index>(dims[1]) : 1;
+  // A corrupt header can claim any size (fuzz_table: 2^40 rows in an 8 kB file): refuse what could not be
+  // a table before allocating it.
+  constexpr hsize_t kMaxValues = hsize_t{1} << 31;
+  require_input(dims[1] == 0 || dims[0] <= kMaxValues / dims[1],
+                where + ": dataset '" + name + "' claims " + std::to_string(dims[0]) + " x " +
+                    std::to_string(dims[1]) + " values, more than the 2^31 a table can hold (a corrupt file)");
   const size_t count = static_cast<size_t>(array.rows * array.cols);
   const H5T_class_t type_class = H5Tget_class(type);
   const size_t size = H5Tget_size(type);

@@ -46,6 +46,31 @@ TEST(ReaderRegressions, StlWithAMalformedNumberIsUnreadable) {
   EXPECT_NE(message.find("cannot be read"), std::string::npos) << message;
 }
 
+// A truncated PLY (a face promised, none given): assimp's triangulation aborted the process on it
+// (ai_assert, status 134 from `dexsynth object info`); now refused before triangulating.
+TEST(ReaderRegressions, TruncatedPlyIsRefusedNotAborted) {
+  const std::filesystem::path file = kFolder / "assimp_abort_truncated.ply";
+  const std::string message = refusal([&] { load_mesh(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("face 0"), std::string::npos) << message;
+}
+
+// A table whose dataset claims 2^40 rows in a 6 kB file (fuzz_table): refused before allocating 8 TB.
+TEST(ReaderRegressions, TableClaimingTrillionsOfRowsIsRefusedBeforeAllocating) {
+  const std::filesystem::path file = kFolder / "table_claims_2e40_rows.h5";
+  const std::string message = refusal([&] { read_table(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("1099511627776"), std::string::npos) << message;
+}
+
+// A grasp file whose string attribute fails to read part-way (fuzz_grasp_file): refused; under ASan the
+// strings HDF5 allocated before the failure are freed (they leaked).
+TEST(ReaderRegressions, GraspFileWithACorruptStringAttributeIsRefused) {
+  const std::filesystem::path file = kFolder / "hdf5_vlen_attribute_leak.h5";
+  const std::string message = refusal([&] { read_grasp_file(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+}
+
 // Every kept input, through the reader of its kind: refused with an InputError or read, nothing else.
 TEST(ReaderRegressions, EveryKeptInputGivesAnInputErrorOrAResult) {
   int files = 0;
