@@ -4,7 +4,7 @@ find_package(nlohmann_json CONFIG REQUIRED)
 add_executable(dexsynth main.cpp hand_commands.cpp object_commands.cpp sim_commands.cpp generate_command.cpp
   dataset_commands.cpp synthesis_cli.cpp dro_commands.cpp)
 target_link_libraries(dexsynth PRIVATE dexsynth::kinematics CLI11::CLI11 nlohmann_json::nlohmann_json dexsynth_warnings)
-target_link_libraries(dexsynth PRIVATE dexsynth::sim dexsynth::solver dexsynth::dataset dexsynth::dro TBB::tbb)
+target_link_libraries(dexsynth PRIVATE dexsynth::sim dexsynth::solver dexsynth::dataset dexsynth::dro dexsynth::io TBB::tbb)
 target_compile_definitions(dexsynth PRIVATE DEXSYNTH_VERSION="${PROJECT_VERSION}"
   DEXSYNTH_SOURCE_SCRIPTS="${PROJECT_SOURCE_DIR}/scripts")
 install(TARGETS dexsynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <mutex>
 #include <sstream>
+#include <system_error>
 
 #include <nlohmann/json.hpp>
 
@@ -171,6 +172,12 @@ BuildReport build_dataset(const BuildOptions& options, const fs::path& directory
       const fs::path file = chunk_path(directory, o, object.name, c);
       try {
         write_table(file, chunk);
+      } catch (const std::system_error& error) {
+        // A full disk, an I/O error: the reason (errno's) ends the message, and main() reports it as an
+        // error of the run, not of the program.
+        throw std::system_error(error.code(), "writing chunk '" + file.string() +
+                                                  "' failed (the chunks written before are intact; rerun "
+                                                  "the same command to resume)");
       } catch (const std::exception& error) {
         throw std::runtime_error("writing chunk '" + file.string() + "' failed (" + error.what() +
                                  "); the chunks written before are intact, rerun the same command to resume");

@@ -1,9 +1,12 @@
 #include "dexsynth/io/grasp_file.h"
 
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
+#include <system_error>
 
 #include <hdf5.h>
 
@@ -26,6 +29,14 @@ std::optional<std::vector<std::string>> find_strings(hid_t object, const char* n
   } catch (const std::exception& error) {
     throw InputError("'" + path.string() + "', attribute '" + name + "': " + error.what());
   }
+}
+
+/// A failed write (a full disk, an I/O error): a system_error with the reason errno gives, which main()
+/// reports as an error of the run (status 1), not as a broken program.
+void check_write(herr_t status, const std::string& what) {
+  if (status >= 0) return;
+  const int reason = errno != 0 ? errno : EIO;
+  throw std::system_error(reason, std::generic_category(), "HDF5: " + what + " failed");
 }
 
 Handle open_file(const std::filesystem::path& path) {
@@ -140,13 +151,26 @@ Hdf5Writer::Hdf5Writer(const std::filesystem::path& path) : path_(path.string())
   require_input(file_ >= 0, "cannot create HDF5 file '" + path_ + "'");
 }
 
+namespace {
+std::atomic<bool> close_failed{false};
+}  // namespace
+
+bool hdf5_close_failed() { return close_failed.load(); }
+
 Hdf5Writer::~Hdf5Writer() {
-  if (file_ >= 0) H5Fclose(file_);
+  if (file_ >= 0 && H5Fclose(file_) < 0) close_failed = true;
 }
 
 void Hdf5Writer::close() {
-  if (file_ >= 0) check(H5Fclose(file_), "closing '" + path_ + "'");
+  if (file_ < 0) return;
+  // Forgotten before the close can fail: HDF5 releases the id even then, and closing it again in the
+  // destructor crashed inside HDF5 (a full disk made the first close fail).
+  const hid_t file = file_;
   file_ = -1;
+  if (H5Fclose(file) < 0) {
+    close_failed = true;
+    check_write(-1, "closing '" + path_ + "'");
+  }
 }
 
 namespace {
@@ -163,7 +187,7 @@ void write_dataset(hid_t file, const std::string& name, hid_t file_type, hid_t m
   bool empty = false;
   for (int i = 0; i < rank; ++i) empty |= dims[i] == 0;
   if (!empty)
-    check(H5Dwrite(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "writing '" + name + "'");
+    check_write(H5Dwrite(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "writing '" + name + "'");
 }
 }  // namespace
 
@@ -211,7 +235,7 @@ void write_string_attribute(hid_t object, const std::string& name, const std::ve
   if (!attribute.ok()) throw std::runtime_error("HDF5: cannot create attribute '" + name + "'");
   std::vector<const char*> pointers;
   for (const std::string& s : values) pointers.push_back(s.c_str());
-  if (!values.empty()) check(H5Awrite(attribute, type, pointers.data()), "writing attribute '" + name + "'");
+  if (!values.empty()) check_write(H5Awrite(attribute, type, pointers.data()), "writing attribute '" + name + "'");
 }
 }  // namespace
 
@@ -226,7 +250,7 @@ void Hdf5Writer::attribute(const std::string& name, double value) {
   Handle attribute(H5Acreate2(file_, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT),
                    H5Aclose);
   if (!attribute.ok()) throw std::runtime_error("HDF5: cannot create attribute '" + name + "'");
-  check(H5Awrite(attribute, H5T_NATIVE_DOUBLE, &value), "writing attribute '" + name + "'");
+  check_write(H5Awrite(attribute, H5T_NATIVE_DOUBLE, &value), "writing attribute '" + name + "'");
 }
 void Hdf5Writer::dataset_attribute(const std::string& dataset, const std::string& name,
                                    const std::string& value) {

@@ -66,6 +66,12 @@ class Hdf5Writer {
   std::string path_;
 };
 
+/// True once an HDF5 file failed to close (a full disk). HDF5 1.10 keeps such a file in its tables and its
+/// exit handler then crashes closing it again (H5F__close_cb): a program that saw this must end with
+/// std::_Exit after reporting the error (the dexsynth program does). Every output is written atomically
+/// and flushed before, so nothing of value is lost with the exit handlers.
+bool hdf5_close_failed();
+
 /// Reads a float64 dataset (any rank <= 2) of an existing file as a matrix (1-D: n x 1). Throws
 /// InputError when absent.
 Eigen::MatrixXd read_matrix(const std::filesystem::path& path, const std::string& name);
