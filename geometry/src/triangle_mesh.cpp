@@ -114,6 +114,19 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
     collect_pieces(scene, *node.mChildren[c], transform, scale, file, pieces);
 }
 
+/// Throws unless the file starts with a PLY header that ends: assimp 5.2.5 loops for ever on a header
+/// without its "end_header" line (fuzz_mesh_ply found one of 173 bytes).
+void require_ply_header(const std::filesystem::path& path, const std::string& file) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  require_input(std::getline(in, line) && line.substr(0, 3) == "ply", "mesh '" + file + "': not a PLY file");
+  for (int count = 0; count < 10000 && std::getline(in, line); ++count) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line == "end_header") return;
+  }
+  throw InputError("mesh '" + file + "': the PLY header has no 'end_header' line (a truncated or corrupt file)");
+}
+
 /// A small OBJ reader for files assimp refuses, such as the YCB meshes whose faces name texture coordinates
 /// (f v/vt/vn) after the vt lines were stripped: reads `v` and `f` (vertex indices only, polygons as fans),
 /// and starts a piece at every `o` or `g`.
@@ -195,6 +208,10 @@ std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path, co
   require_input(scale.allFinite() && (scale.array() != 0.0).all(),
                 "mesh '" + file + "': scale must be finite and non-zero in every axis");
 
+  std::string extension = path.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".ply") require_ply_header(path, file);
+
   Assimp::Importer importer;
   // No vertex joining here: assimp's version also splits on normals and UVs, and it would reorder
   // vertices relative to the file; cleaning is the ObjectModel's job.
@@ -211,8 +228,6 @@ std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path, co
     scene = importer.ApplyPostProcessing(aiProcess_Triangulate);
   }
   if (scene == nullptr || scene->mRootNode == nullptr) {
-    std::string extension = path.extension().string();
-    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (extension == ".obj") {
       std::vector<TriangleMesh> pieces = read_obj_vertices_and_faces(path, scale);
       require_input(!pieces.empty(), "mesh '" + file + "': contains no triangles");

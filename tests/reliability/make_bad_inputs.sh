@@ -57,6 +57,8 @@ printf 'solid t\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex i
 { head -c 80 /dev/zero; printf '\xff\xff\xff\x7f'; head -c 50 /dev/zero; } > truncated_binary.stl
 printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n' > truncated.ply
 printf 'this is not a mesh at all\n' > garbage.stl
+# A header that never ends (assimp looped for ever on it).
+printf 'ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelementend_header\n0 0 0\n' > no_end_header.ply
 # A face promised, none given (and a control byte in the vertices): assimp's triangulation aborted on it.
 printf 'ply\nformat ascii 0.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\x141 0 0\n' > face_without_vertices.ply
 cp cube.obj cube.xyz

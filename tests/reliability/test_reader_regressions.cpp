@@ -55,6 +55,15 @@ TEST(ReaderRegressions, TruncatedPlyIsRefusedNotAborted) {
   EXPECT_NE(message.find("face 0"), std::string::npos) << message;
 }
 
+// A PLY header without its end_header line (fuzz_mesh_ply): assimp looped for ever on it (`object info`
+// hung); now refused before assimp reads it.
+TEST(ReaderRegressions, PlyHeaderWithoutEndIsRefusedNotHung) {
+  const std::filesystem::path file = kFolder / "assimp_hang_ply_header.ply";
+  const std::string message = refusal([&] { load_mesh(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("no 'end_header' line"), std::string::npos) << message;
+}
+
 // A table whose dataset claims 2^40 rows in a 6 kB file (fuzz_table): refused before allocating 8 TB.
 TEST(ReaderRegressions, TableClaimingTrillionsOfRowsIsRefusedBeforeAllocating) {
   const std::filesystem::path file = kFolder / "table_claims_2e40_rows.h5";
