@@ -87,6 +87,10 @@ cat > "$out/lsan.txt" << 'SUPP'
 # number that does not parse): reproduced with assimp alone (Importer::ReadFile on the inputs kept in
 # tests/reliability/regressions/, nothing of dexsynth). dexsynth reports those files as unreadable.
 leak:libassimp.so
+# HDF5 1.10.8 leaks the strings it converted when H5Aread of a variable-length string attribute fails on a
+# corrupt file (tests/reliability/regressions/hdf5_vlen_attribute_leak.h5); its frames end inside libhdf5
+# (no frame pointers there), so only the library can be named.
+leak:libhdf5_serial.so
 SUPP
 export LSAN_OPTIONS=suppressions=$out/lsan.txt:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1

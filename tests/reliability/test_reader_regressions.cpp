@@ -72,8 +72,8 @@ TEST(ReaderRegressions, TableClaimingTrillionsOfRowsIsRefusedBeforeAllocating) {
   EXPECT_NE(message.find("1099511627776"), std::string::npos) << message;
 }
 
-// A grasp file whose string attribute fails to read part-way (fuzz_grasp_file): refused; under ASan the
-// strings HDF5 allocated before the failure are freed (they leaked).
+// A grasp file whose string attribute fails to read part-way (fuzz_grasp_file): refused, naming the file.
+// (HDF5 itself leaks 30 bytes on this failed read; scripts/sanitize.sh suppresses it with the reason.)
 TEST(ReaderRegressions, GraspFileWithACorruptStringAttributeIsRefused) {
   const std::filesystem::path file = kFolder / "hdf5_vlen_attribute_leak.h5";
   const std::string message = refusal([&] { read_grasp_file(file); });
