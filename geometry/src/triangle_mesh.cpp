@@ -62,6 +62,19 @@ TriangleMesh merge_meshes(const std::vector<TriangleMesh>& meshes) {
 
 namespace {
 
+/// No graspable object, in any unit, reaches a million units from its origin; a coordinate that does is a
+/// corrupt file, and left in it would make every later step (hull, volume, distance grid) meaningless
+/// (1e30 turns a cube "flat" in double precision) or exhaust memory.
+constexpr double kMaxCoordinate = 1e6;
+
+void require_within_range(const Eigen::Vector3d& p, const std::string& what) {
+  if (p.cwiseAbs().maxCoeff() <= kMaxCoordinate) return;
+  std::ostringstream text;
+  text << what << " at (" << p.x() << ", " << p.y() << ", " << p.z() << ") is beyond +-" << kMaxCoordinate
+       << " (a corrupt file, or wrong units)";
+  throw InputError(text.str());
+}
+
 void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent_transform,
                     const Eigen::Vector3d& scale, const std::string& file,
                     std::vector<TriangleMesh>& pieces) {
@@ -76,6 +89,8 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
       require_input(piece.vertices.row(v).allFinite(), "mesh '" + file + "': vertex " + std::to_string(v) +
                                                            " of piece '" + source.mName.C_Str() +
                                                            "' is not finite (NaN or infinity)");
+      require_within_range(piece.vertices.row(v).transpose(), "mesh '" + file + "': vertex " + std::to_string(v) +
+                                                                  " of piece '" + source.mName.C_Str() + "'");
     }
     int num_triangles = 0;
     for (unsigned f = 0; f < source.mNumFaces; ++f) num_triangles += source.mFaces[f].mNumIndices == 3;
@@ -97,6 +112,19 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c)
     collect_pieces(scene, *node.mChildren[c], transform, scale, file, pieces);
+}
+
+/// Throws unless the file starts with a PLY header that ends: assimp 5.2.5 loops for ever on a header
+/// without its "end_header" line (fuzz_mesh_ply found one of 173 bytes).
+void require_ply_header(const std::filesystem::path& path, const std::string& file) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  require_input(std::getline(in, line) && line.substr(0, 3) == "ply", "mesh '" + file + "': not a PLY file");
+  for (int count = 0; count < 10000 && std::getline(in, line); ++count) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line == "end_header") return;
+  }
+  throw InputError("mesh '" + file + "': the PLY header has no 'end_header' line (a truncated or corrupt file)");
 }
 
 /// A small OBJ reader for files assimp refuses, such as the YCB meshes whose faces name texture coordinates
@@ -124,6 +152,7 @@ std::vector<TriangleMesh> read_obj_vertices_and_faces(const std::filesystem::pat
       p = p.cwiseProduct(scale);
       require_input(p.allFinite(), where + ": vertex " + std::to_string(vertices.size()) +
                                        " is not finite (NaN or infinity)");
+      require_within_range(p, where + ": vertex " + std::to_string(vertices.size()));
       vertices.push_back(p);
     } else if (tag == "o" || tag == "g") {
       if (!piece_faces.back().empty()) piece_faces.emplace_back(), piece_names.emplace_back();
@@ -179,13 +208,26 @@ std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path, co
   require_input(scale.allFinite() && (scale.array() != 0.0).all(),
                 "mesh '" + file + "': scale must be finite and non-zero in every axis");
 
+  std::string extension = path.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".ply") require_ply_header(path, file);
+
   Assimp::Importer importer;
   // No vertex joining here: assimp's version also splits on normals and UVs, and it would reorder
   // vertices relative to the file; cleaning is the ObjectModel's job.
-  const aiScene* scene = importer.ReadFile(file, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+  // Validated before it is triangulated: assimp 5.2.5's triangulation aborts the process (ai_assert) on a
+  // face without vertices, which a truncated PLY gives (fuzz_mesh_ply). Triangulating after the check
+  // gives the same meshes as the two steps asked of ReadFile together.
+  const aiScene* scene = importer.ReadFile(file, aiProcess_ValidateDataStructure);
+  if (scene != nullptr && scene->mRootNode != nullptr) {
+    for (unsigned m = 0; m < scene->mNumMeshes; ++m)
+      for (unsigned f = 0; f < scene->mMeshes[m]->mNumFaces; ++f)
+        require_input(scene->mMeshes[m]->mFaces[f].mNumIndices > 0 && scene->mMeshes[m]->mFaces[f].mIndices,
+                      "mesh '" + file + "': face " + std::to_string(f) + " of piece '" +
+                          scene->mMeshes[m]->mName.C_Str() + "' has no vertices (a truncated or corrupt file)");
+    scene = importer.ApplyPostProcessing(aiProcess_Triangulate);
+  }
   if (scene == nullptr || scene->mRootNode == nullptr) {
-    std::string extension = path.extension().string();
-    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (extension == ".obj") {
       std::vector<TriangleMesh> pieces = read_obj_vertices_and_faces(path, scale);
       require_input(!pieces.empty(), "mesh '" + file + "': contains no triangles");

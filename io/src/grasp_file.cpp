@@ -1,8 +1,12 @@
 #include "dexsynth/io/grasp_file.h"
 
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
 #include <optional>
 #include <stdexcept>
+#include <system_error>
 
 #include <hdf5.h>
 
@@ -15,18 +19,31 @@ namespace {
 
 using namespace hdf5_detail;
 
-std::optional<std::vector<std::string>> find_strings(hid_t object, const char* name) {
+std::optional<std::vector<std::string>> find_strings(hid_t object, const char* name,
+                                                     const std::filesystem::path& path) {
   if (H5Aexists(object, name) <= 0) return std::nullopt;
   Handle attribute(H5Aopen(object, name, H5P_DEFAULT), H5Aclose);
   if (!attribute.ok()) return std::nullopt;
-  return read_strings(attribute);
+  try {
+    return read_strings(attribute);
+  } catch (const std::exception& error) {
+    throw InputError("'" + path.string() + "', attribute '" + name + "': " + error.what());
+  }
+}
+
+/// A failed write (a full disk, an I/O error): a system_error with the reason errno gives, which main()
+/// reports as an error of the run (status 1), not as a broken program.
+void check_write(herr_t status, const std::string& what) {
+  if (status >= 0) return;
+  const int reason = errno != 0 ? errno : EIO;
+  throw std::system_error(reason, std::generic_category(), "HDF5: " + what + " failed");
 }
 
 Handle open_file(const std::filesystem::path& path) {
   silence_hdf5();
   require_input(std::filesystem::exists(path), "grasp file '" + path.string() + "': no such file");
   const hid_t id = H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  require_input(id >= 0, "grasp file '" + path.string() + "': not an HDF5 file");
+  require_input(id >= 0, "grasp file '" + path.string() + "': not an HDF5 file (or truncated)");
   return Handle(id, H5Fclose);
 }
 
@@ -47,15 +64,21 @@ Eigen::MatrixXd read_matrix(const std::filesystem::path& path, const std::string
   hsize_t dims[2] = {1, 1};
   H5Sget_simple_extent_dims(space, dims, nullptr);
   const hsize_t rows = rank == 0 ? 1 : dims[0], cols = rank == 2 ? dims[1] : 1;
+  // A corrupt header can claim any size: refuse what could not be a grasp file before allocating it.
+  constexpr hsize_t kMaxValues = hsize_t{1} << 31;
+  require_input(cols == 0 || rows <= kMaxValues / cols,
+                where + ": " + std::to_string(rows) + " x " + std::to_string(cols) +
+                    " values, more than the 2^31 a file can be read with");
   RowMatrixXd buffer(rows, cols);
   if (rows * cols > 0)
-    check(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where);
+    require_input(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()) >= 0,
+                  where + ": the values cannot be read (a truncated or corrupt file)");
   return buffer;
 }
 
 std::string read_string_attribute(const std::filesystem::path& path, const std::string& name) {
   Handle file = open_file(path);
-  const auto values = find_strings(file, name.c_str());
+  const auto values = find_strings(file, name.c_str(), path);
   require_input(values && !values->empty(), "'" + path.string() + "': no string attribute '" + name + "'");
   return values->front();
 }
@@ -71,13 +94,13 @@ GraspSet read_grasp_file(const std::filesystem::path& path) {
     Handle space(H5Dget_space(dataset), H5Sclose);
     require_input(H5Tget_class(type) == H5T_FLOAT && H5Sget_simple_extent_ndims(space) == 2,
                   "grasp file '" + path.string() + "': dataset 'q' must be a 2-D float array (n x num_full)");
-    auto names = find_strings(file, "joint_names");
-    if (!names) names = find_strings(dataset, "joint_names");
+    auto names = find_strings(file, "joint_names", path);
+    if (!names) names = find_strings(dataset, "joint_names", path);
     require_input(names.has_value(), "grasp file '" + path.string() +
                                          "': no string attribute 'joint_names' (the q_full joint order)");
     grasps.joint_names = *names;
-    if (auto hand = find_strings(file, "hand"); hand && !hand->empty()) grasps.hand = hand->front();
-    if (auto object = find_strings(file, "object"); object && !object->empty())
+    if (auto hand = find_strings(file, "hand", path); hand && !hand->empty()) grasps.hand = hand->front();
+    if (auto object = find_strings(file, "object", path); object && !object->empty())
       grasps.object = object->front();
   }
   grasps.q = read_matrix(path, "q");
@@ -85,6 +108,14 @@ GraspSet read_grasp_file(const std::filesystem::path& path) {
                 "grasp file '" + path.string() + "': 'q' has " + std::to_string(grasps.q.cols()) +
                     " columns but 'joint_names' lists " + std::to_string(grasps.joint_names.size()) +
                     " joints");
+  // A NaN or infinite joint value is no grasp: refused here, naming the row and the joint, rather than
+  // simulated or refined into a result that looks like one.
+  for (Eigen::Index i = 0; i < grasps.q.rows(); ++i)
+    for (Eigen::Index j = 0; j < grasps.q.cols(); ++j)
+      require_input(std::isfinite(grasps.q(i, j)),
+                    "grasp file '" + path.string() + "': q[" + std::to_string(i) + ", " + std::to_string(j) +
+                        "] (grasp " + std::to_string(i) + ", joint '" + grasps.joint_names[j] + "') is " +
+                        std::to_string(grasps.q(i, j)));
   return grasps;
 }
 
@@ -120,13 +151,26 @@ Hdf5Writer::Hdf5Writer(const std::filesystem::path& path) : path_(path.string())
   require_input(file_ >= 0, "cannot create HDF5 file '" + path_ + "'");
 }
 
+namespace {
+std::atomic<bool> close_failed{false};
+}  // namespace
+
+bool hdf5_close_failed() { return close_failed.load(); }
+
 Hdf5Writer::~Hdf5Writer() {
-  if (file_ >= 0) H5Fclose(file_);
+  if (file_ >= 0 && H5Fclose(file_) < 0) close_failed = true;
 }
 
 void Hdf5Writer::close() {
-  if (file_ >= 0) check(H5Fclose(file_), "closing '" + path_ + "'");
+  if (file_ < 0) return;
+  // Forgotten before the close can fail: HDF5 releases the id even then, and closing it again in the
+  // destructor crashed inside HDF5 (a full disk made the first close fail).
+  const hid_t file = file_;
   file_ = -1;
+  if (H5Fclose(file) < 0) {
+    close_failed = true;
+    check_write(-1, "closing '" + path_ + "'");
+  }
 }
 
 namespace {
@@ -143,7 +187,7 @@ void write_dataset(hid_t file, const std::string& name, hid_t file_type, hid_t m
   bool empty = false;
   for (int i = 0; i < rank; ++i) empty |= dims[i] == 0;
   if (!empty)
-    check(H5Dwrite(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "writing '" + name + "'");
+    check_write(H5Dwrite(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "writing '" + name + "'");
 }
 }  // namespace
 
@@ -191,7 +235,7 @@ void write_string_attribute(hid_t object, const std::string& name, const std::ve
   if (!attribute.ok()) throw std::runtime_error("HDF5: cannot create attribute '" + name + "'");
   std::vector<const char*> pointers;
   for (const std::string& s : values) pointers.push_back(s.c_str());
-  if (!values.empty()) check(H5Awrite(attribute, type, pointers.data()), "writing attribute '" + name + "'");
+  if (!values.empty()) check_write(H5Awrite(attribute, type, pointers.data()), "writing attribute '" + name + "'");
 }
 }  // namespace
 
@@ -206,7 +250,7 @@ void Hdf5Writer::attribute(const std::string& name, double value) {
   Handle attribute(H5Acreate2(file_, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT),
                    H5Aclose);
   if (!attribute.ok()) throw std::runtime_error("HDF5: cannot create attribute '" + name + "'");
-  check(H5Awrite(attribute, H5T_NATIVE_DOUBLE, &value), "writing attribute '" + name + "'");
+  check_write(H5Awrite(attribute, H5T_NATIVE_DOUBLE, &value), "writing attribute '" + name + "'");
 }
 void Hdf5Writer::dataset_attribute(const std::string& dataset, const std::string& name,
                                    const std::string& value) {

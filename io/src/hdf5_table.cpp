@@ -34,7 +34,9 @@ std::vector<T> pick(const std::vector<T>& values, Eigen::Index cols, const std::
 template <typename T>
 std::vector<T> read_column(hid_t dataset, hid_t memory, size_t count, const std::string& what) {
   std::vector<T> values(count);
-  if (count > 0) check(H5Dread(dataset, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), what);
+  if (count > 0)
+    require_input(H5Dread(dataset, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0,
+                  what + ": the values cannot be read (a truncated or corrupt file)");
   return values;
 }
 
@@ -52,6 +54,12 @@ Array read_array(hid_t file, const std::string& name, const std::string& where) 
   array.rank = rank;
   array.rows = static_cast<Eigen::Index>(dims[0]);
   array.cols = rank == 2 ? static_cast<Eigen::Index>(dims[1]) : 1;
+  // A corrupt header can claim any size (fuzz_table: 2^40 rows in an 8 kB file): refuse what could not be
+  // a table before allocating it.
+  constexpr hsize_t kMaxValues = hsize_t{1} << 31;
+  require_input(dims[1] == 0 || dims[0] <= kMaxValues / dims[1],
+                where + ": dataset '" + name + "' claims " + std::to_string(dims[0]) + " x " +
+                    std::to_string(dims[1]) + " values, more than the 2^31 a table can hold (a corrupt file)");
   const size_t count = static_cast<size_t>(array.rows * array.cols);
   const H5T_class_t type_class = H5Tget_class(type);
   const size_t size = H5Tget_size(type);
@@ -298,16 +306,15 @@ void write_atomically(const std::filesystem::path& path,
     write(temporary);
     const int descriptor = ::open(temporary.c_str(), O_RDONLY);
     if (descriptor < 0 || ::fsync(descriptor) != 0) {
-      const std::string reason = std::strerror(errno);
+      const int reason = errno;
       if (descriptor >= 0) ::close(descriptor);
-      throw std::runtime_error("'" + temporary.string() + "': flushing to disk failed: " + reason);
+      throw std::system_error(reason, std::generic_category(), "'" + temporary.string() + "': flushing to disk failed");
     }
     ::close(descriptor);
     std::error_code error;
     std::filesystem::rename(temporary, path, error);
     if (error)
-      throw std::runtime_error("renaming '" + temporary.string() + "' to '" + path.string() +
-                               "' failed: " + error.message());
+      throw std::system_error(error, "renaming '" + temporary.string() + "' to '" + path.string() + "' failed");
   } catch (...) {
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);
@@ -325,7 +332,10 @@ void write_atomically(const std::filesystem::path& path,
 void write_table(const std::filesystem::path& path, const Table& table) {
   write_atomically(path, [&](const std::filesystem::path& temporary) {
     Hdf5Writer writer(temporary);
-    for (const auto& [name, array] : table.arrays) {
+    for (const auto& entry : table.arrays) {
+      // Not a structured binding: clang 14 (the fuzz and sanitizer builds) cannot capture one in the lambda.
+      const std::string& name = entry.first;
+      const Array& array = entry.second;
       if (array.rank == 2) {
         if (array.type() == Array::Type::kFloat64)
           writer.write(name, Eigen::MatrixXd(array.matrix()));
