@@ -73,10 +73,13 @@ void multilaterate_only(benchmark::State& state, const std::string& hand_path, d
 }
 
 /// Matrix to refined grasp: refine_batch over the inputs on one thread (setup shared), time per grasp.
-void refine_grasps(benchmark::State& state, const std::string& hand_path, dro::Multilateration method) {
+/// `iterations`: of the robust multilateration (0: the default).
+void refine_grasps(benchmark::State& state, const std::string& hand_path, dro::Multilateration method,
+                   int iterations) {
   const Scene& s = scene(hand_path);
   dro::RefineOptions options;
   options.multilateration.method = method;
+  if (iterations > 0) options.multilateration.iterations = iterations;
   options.synthesis.threads = 1;
   std::vector<double> gaps;
   for (auto _ : state) {
@@ -131,10 +134,14 @@ void register_all() {
                                  dro::Multilateration::kRobust)
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("matrix_to_grasp/robust/" + label).c_str(), refine_grasps, path,
-                                 dro::Multilateration::kRobust)
+                                 dro::Multilateration::kRobust, 0)
+        ->Unit(benchmark::kMillisecond);
+    // The earlier default, for the ratio in the same run.
+    benchmark::RegisterBenchmark(("matrix_to_grasp/robust_3_iterations/" + label).c_str(), refine_grasps,
+                                 path, dro::Multilateration::kRobust, 3)
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("matrix_to_grasp/closed_form/" + label).c_str(), refine_grasps, path,
-                                 dro::Multilateration::kClosedForm)
+                                 dro::Multilateration::kClosedForm, 0)
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("matrix_to_grasp_single_call/" + label).c_str(), refine_one, path)
         ->Unit(benchmark::kMillisecond);

@@ -376,7 +376,7 @@ class MultilaterationOptions:
     nearest: int  # default 512
     weight_length: float  # default 0.2
     huber: float  # default 0.01
-    iterations: int  # default 3
+    iterations: int  # default 2
     tolerance: float  # default 1e-08
     def __init__(self, *, method: Multilateration = ..., nearest: int = ..., weight_length: float = ..., huber: float = ..., iterations: int = ..., tolerance: float = ...) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...

@@ -63,8 +63,8 @@ struct MultilaterationOptions {
   int nearest = 512;
   double weight_length = 0.2;  ///< robust: weight 1 / (d_j + weight_length)^2 (m): a mild fall-off
   double huber = 0.01;         ///< robust: Huber threshold on |p - o_j| - d_j (m)
-  int iterations =
-      2;  ///< robust: Gauss-Newton / IRLS iterations per point, at most (3 reach the noise floor)
+  int iterations = 2;  ///< robust: Gauss-Newton / IRLS iterations per point, at most (docs/DRO.md: a third
+                       ///< changes the error < 1 um at 2 and 5 mm noise)
   double tolerance = 1e-8;  ///< robust: stop once a step moves the point less than this (m)
 };
 
