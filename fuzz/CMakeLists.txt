@@ -19,9 +19,13 @@ function(dexsynth_add_fuzzer name)
 endfunction()
 
 dexsynth_add_fuzzer(fuzz_urdf dexsynth::kinematics)
-dexsynth_add_fuzzer(fuzz_mesh_obj dexsynth::geometry)
-dexsynth_add_fuzzer(fuzz_mesh_stl dexsynth::geometry)
-dexsynth_add_fuzzer(fuzz_mesh_ply dexsynth::geometry)
+# One mesh target per file type, from one source: the reader picks its parser by the extension.
+foreach(extension obj stl ply)
+  add_executable(fuzz_mesh_${extension} fuzz_mesh.cpp)
+  target_compile_definitions(fuzz_mesh_${extension} PRIVATE DEXSYNTH_FUZZ_MESH_EXTENSION="${extension}")
+  target_link_libraries(fuzz_mesh_${extension} PRIVATE dexsynth::geometry)
+  target_link_options(fuzz_mesh_${extension} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()
 dexsynth_add_fuzzer(fuzz_grasp_file dexsynth::io)
 dexsynth_add_fuzzer(fuzz_table dexsynth::io)
 # The matrix reader alone (dro/src/matrix_file.cpp needs only io and HDF5): the rest of dro, the solvers
