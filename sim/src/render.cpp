@@ -2,12 +2,14 @@
 
 #include <cstdio>
 #include <memory>
+#include <stdexcept>
 
 #include <GL/osmesa.h>
 #include <mujoco/mujoco.h>
 #include <png.h>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/io/hdf5_table.h"
 
 namespace dexsynth {
 namespace {
@@ -134,24 +136,27 @@ void write_png(const std::filesystem::path& path, const Image& image) {
   require_input(image.width > 0 && image.height > 0 &&
                     image.rgb.size() == static_cast<size_t>(image.width) * image.height * 3,
                 "write_png: empty or inconsistent image");
-  std::FILE* file = std::fopen(path.string().c_str(), "wb");
-  require_input(file != nullptr, "cannot write PNG '" + path.string() + "'");
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (!png || !info || setjmp(png_jmpbuf(png))) {
+  // Through a temporary renamed into place: a killed render leaves the old image or the whole new one.
+  write_atomically(path, [&](const std::filesystem::path& temporary) {
+    std::FILE* file = std::fopen(temporary.string().c_str(), "wb");
+    require_input(file != nullptr, "cannot write PNG '" + path.string() + "'");
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    png_infop info = png ? png_create_info_struct(png) : nullptr;
+    if (!png || !info || setjmp(png_jmpbuf(png))) {
+      png_destroy_write_struct(&png, &info);
+      std::fclose(file);
+      throw std::runtime_error("libpng failed writing '" + path.string() + "'");
+    }
+    png_init_io(png, file);
+    png_set_IHDR(png, info, image.width, image.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int y = 0; y < image.height; ++y)
+      png_write_row(png, const_cast<png_bytep>(image.rgb.data() + static_cast<size_t>(y) * image.width * 3));
+    png_write_end(png, nullptr);
     png_destroy_write_struct(&png, &info);
-    std::fclose(file);
-    throw InputError("libpng failed writing '" + path.string() + "'");
-  }
-  png_init_io(png, file);
-  png_set_IHDR(png, info, image.width, image.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int y = 0; y < image.height; ++y)
-    png_write_row(png, const_cast<png_bytep>(image.rgb.data() + static_cast<size_t>(y) * image.width * 3));
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  std::fclose(file);
+    require_input(std::fclose(file) == 0, "writing PNG '" + path.string() + "' failed");
+  });
 }
 
 }  // namespace dexsynth
