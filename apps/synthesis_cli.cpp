@@ -108,7 +108,7 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
   command->add_option("--nlopt-option", args.nlopt_options,
                       "NLopt's stopping rules as NAME=VALUE, repeatable: max_evaluations (default " +
                           std::to_string(NloptOptions{}.max_evaluations) +
-                          "), relative_x_tolerance, "
+                          "), relative_x_tolerance (default 1e-6; refine: 1e-4, docs/DRO.md), "
                           "relative_f_tolerance, max_seconds");
   command->add_option(
       "--weight", args.weights,
