@@ -9,7 +9,7 @@
 
 #include "dexsynth/dro/refine.h"
 #include "dexsynth/energies/grasp_energy.h"
-#include "dexsynth/energies/hand_collision.h"
+#include "dexsynth/solver/synthesis.h"
 
 namespace dexsynth::dro::internal {
 
@@ -38,7 +38,7 @@ struct Refiner {
   const SynthesisObject& object;
   const RefineOptions& options;
   PalmFrame palm;
-  std::shared_ptr<const HandCollisionModel> collision;
+  std::optional<LinkPenetration> link_penetration;  ///< with options.synthesis.link_penetration
   ContactCandidates candidates;
 };
 

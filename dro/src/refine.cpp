@@ -66,7 +66,7 @@ Refiner::Refiner(const HandModel& hand_in, const SynthesisObject& object_in, con
   require_input(options.contact_passes >= 1, "refine: contact_passes must be >= 1");
   require_input(!hand.finger_tips().empty(), "refine: hand '" + hand.name() + "' has no fingertips");
   if (synthesis.solver == RefinementSolver::kNlopt) check_nlopt_algorithm(synthesis.nlopt.algorithm);
-  if (synthesis.link_penetration) collision = HandCollisionModel::shared(hand);
+  if (synthesis.link_penetration) link_penetration = LinkPenetration::of(hand, object);
   candidates = synthesis.contact_file.empty()
                    ? ContactCandidates::from_hand(hand, synthesis.candidates_per_finger, synthesis.seed)
                    : ContactCandidates::from_file(hand, synthesis.contact_file);
@@ -79,7 +79,8 @@ GraspEnergy Refiner::energy(const std::optional<PalmConstraint>& palm_constraint
   SynthesisOptions synthesis = options.synthesis;
   synthesis.palm = palm_constraint;
   synthesis.table = table;
-  GraspEnergy energy = build_synthesis_energy(hand, object, palm, synthesis, collision.get());
+  GraspEnergy energy =
+      build_synthesis_energy(hand, object, palm, synthesis, link_penetration ? &*link_penetration : nullptr);
   if (target) energy.add(std::move(target), options.target_weight);
   return energy;
 }

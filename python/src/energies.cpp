@@ -8,7 +8,6 @@
 
 #include "common.h"
 #include "dexsynth/energies/grasp_energy.h"
-#include "dexsynth/energies/hand_collision.h"
 #include "dexsynth/solver/synthesis.h"
 
 namespace dexsynth::python {
@@ -57,10 +56,10 @@ void register_energies(py::module_& m) {
         Eigen::MatrixXi choices(n, candidates.num_fingers());
         {
           py::gil_scoped_release release;
-          const std::shared_ptr<const HandCollisionModel> collision =
-              parsed.link_penetration ? HandCollisionModel::shared(hand) : nullptr;
-          const GraspEnergy energy =
-              build_synthesis_energy(hand, view, estimate_palm_frame(hand), parsed, collision.get());
+          const std::optional<LinkPenetration> link_penetration =
+              parsed.link_penetration ? std::optional(LinkPenetration::of(hand, view)) : std::nullopt;
+          const GraspEnergy energy = build_synthesis_energy(hand, view, estimate_palm_frame(hand), parsed,
+                                                            link_penetration ? &*link_penetration : nullptr);
           names = energy.term_names();
           const int num_terms = energy.num_terms();
           values.resize(n, num_terms);

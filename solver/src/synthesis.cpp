@@ -40,22 +40,28 @@ double truncated_normal(double mean, double sigma, double low, double high, Rand
 
 }  // namespace
 
+LinkPenetration LinkPenetration::of(const HandModel& hand, const SynthesisObject& object) {
+  LinkPenetration out{HandCollisionModel::shared(hand), Points3(0, 3)};
+  if (object.surface.points.rows() > 0)
+    for (int index : farthest_point_sampling(object.surface.points, 256, 0)) {
+      out.object_points.conservativeResize(out.object_points.rows() + 1, 3);
+      out.object_points.row(out.object_points.rows() - 1) = object.surface.points.row(index);
+    }
+  return out;
+}
+
 GraspEnergy build_synthesis_energy(const HandModel& hand, const SynthesisObject& object,
                                    const PalmFrame& palm, const SynthesisOptions& options,
-                                   const HandCollisionModel* collision) {
+                                   const LinkPenetration* link_penetration) {
   GraspEnergy energy = GraspEnergy::with_default_terms(hand, object.field, options.weights);
-  if (collision) {
+  if (link_penetration) {
     std::vector<LinkPoint> cloud;
     for (int k = 0; k < hand.point_cloud().size(); ++k)
       cloud.push_back({hand.point_cloud().link[k], hand.point_cloud().p_L.row(k).transpose()});
-    energy.add(std::make_shared<SelfPenetrationTerm>(*collision, cloud), options.weights.self_penetration);
-    Points3 object_points(0, 3);
-    if (object.surface.points.rows() > 0)
-      for (int index : farthest_point_sampling(object.surface.points, 256, 0)) {
-        object_points.conservativeResize(object_points.rows() + 1, 3);
-        object_points.row(object_points.rows() - 1) = object.surface.points.row(index);
-      }
-    energy.add(std::make_shared<ObjectInHandTerm>(*collision, object_points), options.weights.object_in_hand);
+    const HandCollisionModel& collision = *link_penetration->collision;
+    energy.add(std::make_shared<SelfPenetrationTerm>(collision, cloud), options.weights.self_penetration);
+    energy.add(std::make_shared<ObjectInHandTerm>(collision, link_penetration->object_points),
+               options.weights.object_in_hand);
   }
   if (options.palm)
     energy.add(std::make_shared<PalmOrientationTerm>(palm, options.palm->direction_W,
@@ -205,9 +211,10 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   check_options(hand, object, options);
   const auto begin = std::chrono::steady_clock::now();
   const PalmFrame palm = estimate_palm_frame(hand);
-  const std::shared_ptr<const HandCollisionModel> collision =
-      options.link_penetration ? HandCollisionModel::shared(hand) : nullptr;
-  const GraspEnergy energy = build_synthesis_energy(hand, object, palm, options, collision.get());
+  const std::optional<LinkPenetration> link_penetration =
+      options.link_penetration ? std::optional(LinkPenetration::of(hand, object)) : std::nullopt;
+  const GraspEnergy energy =
+      build_synthesis_energy(hand, object, palm, options, link_penetration ? &*link_penetration : nullptr);
   const ContactCandidates candidates =
       options.contact_file.empty()
           ? ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed)
@@ -288,8 +295,9 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     energy.evaluate(q, contacts, data, current, false);
     if (!std::isfinite(current.value) && grasp.summary.status.rfind("non_finite", 0) != 0) {
       grasp.summary.converged = false;
-      grasp.summary.status = "non_finite_energy" +
-                             (grasp.summary.status.empty() ? std::string() : " (" + grasp.summary.status + ")");
+      grasp.summary.status =
+          "non_finite_energy" +
+          (grasp.summary.status.empty() ? std::string() : " (" + grasp.summary.status + ")");
     }
     grasp.q_full = hand.full_from_independent(q);
     grasp.energy = current.value;

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -111,12 +112,20 @@ using ProgressCallback = std::function<void(int, int)>;
 SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
                            const SynthesisOptions& options, const ProgressCallback& progress = {});
 
+/// What the link-penetration terms of one hand and object need: the hand's shared collision hulls and the
+/// object's 256 farthest-point surface samples. Made once per batch; every energy of the batch reads it.
+struct LinkPenetration {
+  std::shared_ptr<const HandCollisionModel> collision;
+  Points3 object_points;
+  static LinkPenetration of(const HandModel& hand, const SynthesisObject& object);
+};
+
 /// The energy `synthesize` minimises, in its order: the default terms, the link-penetration terms (when
-/// `collision` is given: self-penetration of the hand's cloud, 256 farthest-point object samples inside
-/// the hand), then the palm and table constraints of `options`.
+/// `link_penetration` is given: self-penetration of the hand's cloud, the object samples inside the hand),
+/// then the palm and table constraints of `options`.
 GraspEnergy build_synthesis_energy(const HandModel& hand, const SynthesisObject& object,
                                    const PalmFrame& palm, const SynthesisOptions& options,
-                                   const HandCollisionModel* collision);
+                                   const LinkPenetration* link_penetration);
 
 /// The initialiser alone (exposed for tests and the D(R,O) hook): an independent q.
 Eigen::VectorXd initial_configuration(const HandModel& hand, const PalmFrame& palm,
