@@ -68,6 +68,7 @@ void check_read(herr_t status, const std::string& what) {
 Handle open_hdf5(const std::filesystem::path& path) {
   silence();
   require_input(std::filesystem::exists(path), quoted(path) + ": no such file");
+  check_global_heaps(path);
   const hid_t id = H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   require_input(id >= 0, quoted(path) + ": not an HDF5 file");
   return Handle(id, H5Fclose);

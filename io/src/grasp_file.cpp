@@ -11,6 +11,7 @@
 #include <hdf5.h>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/io/hdf5_table.h"
 #include "dexsynth/kinematics/hand_model.h"
 #include "hdf5_detail.h"
 
@@ -42,6 +43,7 @@ void check_write(herr_t status, const std::string& what) {
 Handle open_file(const std::filesystem::path& path) {
   silence_hdf5();
   require_input(std::filesystem::exists(path), "grasp file '" + path.string() + "': no such file");
+  check_global_heaps(path);
   const hid_t id = H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   require_input(id >= 0, "grasp file '" + path.string() + "': not an HDF5 file (or truncated)");
   return Handle(id, H5Fclose);

@@ -252,6 +252,7 @@ Table read_table(const std::filesystem::path& path) {
   silence_hdf5();
   const std::string where = "'" + path.string() + "'";
   require_input(std::filesystem::exists(path), where + ": no such file");
+  check_global_heaps(path);
   Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   require_input(file.ok(), where + ": not an HDF5 file (or truncated)");
   std::vector<std::string> names;

@@ -9,6 +9,7 @@ BIN=$1 DEMO=$2 TABLE=$3
 shift 3
 only=" $* "
 HERE=$(cd "$(dirname "$0")" && pwd)
+R=$HERE/regressions  # the inputs fuzzing found (kept, read-only)
 W=$(mktemp -d)
 RO=$W/read_only
 mounted=

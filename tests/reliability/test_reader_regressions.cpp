@@ -18,7 +18,8 @@
 namespace dexsynth {
 namespace {
 
-const std::filesystem::path kFolder = std::filesystem::path(DEXSYNTH_SOURCE_DIR) / "tests/reliability/regressions";
+const std::filesystem::path kFolder =
+    std::filesystem::path(DEXSYNTH_SOURCE_DIR) / "tests/reliability/regressions";
 
 std::string refusal(const std::function<void()>& read) {
   try {
@@ -35,10 +36,12 @@ TEST(ReaderRegressions, ObjWithAFaceBeyondTheVerticesNamesTheLine) {
   const std::filesystem::path file = kFolder / "assimp_leak_bad_face_index.obj";
   const std::string message = refusal([&] { load_mesh(file); });
   EXPECT_NE(message.find(file.string()), std::string::npos) << message;
-  EXPECT_NE(message.find("line 527: face refers to vertex 128 but 127 vertices"), std::string::npos) << message;
+  EXPECT_NE(message.find("line 527: face refers to vertex 128 but 127 vertices"), std::string::npos)
+      << message;
 }
 
-// An ASCII STL whose third vertex has bytes 0xcf where a number belongs (fuzz_mesh_stl; assimp leaks here too).
+// An ASCII STL whose third vertex has bytes 0xcf where a number belongs (fuzz_mesh_stl; assimp leaks here
+// too).
 TEST(ReaderRegressions, StlWithAMalformedNumberIsUnreadable) {
   const std::filesystem::path file = kFolder / "assimp_leak_bad_number.stl";
   const std::string message = refusal([&] { load_mesh(file); });
@@ -78,6 +81,33 @@ TEST(ReaderRegressions, GraspFileWithACorruptStringAttributeIsRefused) {
   const std::filesystem::path file = kFolder / "hdf5_vlen_attribute_leak.h5";
   const std::string message = refusal([&] { read_grasp_file(file); });
   EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+}
+
+// Grasp files with a corrupt global heap (fuzz_grasp_file, fuzz_table). HDF5 1.10.8 itself loops for ever
+// on the first (a free-space object of size zero: `validate` hung) and copies past its buffer on the second
+// (an object of 24587 bytes in a 4096-byte collection: `dataset stats` died of signal 11); dexsynth walks
+// the collections before HDF5 does. The byte offsets are where `grep -obUa GCOL` finds each collection.
+TEST(ReaderRegressions, GlobalHeapWithAZeroSizeFreeSpaceIsRefusedNotHung) {
+  const std::filesystem::path file = kFolder / "hdf5_global_heap_hang.h5";
+  for (const std::string& message :
+       {refusal([&] { read_grasp_file(file); }), refusal([&] { read_table(file); })}) {
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+    EXPECT_NE(
+        message.find("global heap (variable-length strings) at byte 2408: its free space has size zero"),
+        std::string::npos)
+        << message;
+  }
+}
+
+TEST(ReaderRegressions, GlobalHeapObjectLargerThanItsCollectionIsRefusedNotCopied) {
+  const std::filesystem::path file = kFolder / "hdf5_global_heap_segfault.h5";
+  for (const std::string& message :
+       {refusal([&] { read_grasp_file(file); }), refusal([&] { read_table(file); })}) {
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("at byte 2168: object 9 claims 24587 bytes in a collection of 4096"),
+              std::string::npos)
+        << message;
+  }
 }
 
 // Every kept input, through the reader of its kind: refused with an InputError or read, nothing else.

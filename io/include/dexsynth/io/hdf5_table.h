@@ -86,6 +86,11 @@ struct Table {
 /// fixed) as strings. Throws InputError for a missing or unreadable file and other element types.
 Table read_table(const std::filesystem::path& path);
 
+/// Throws InputError naming the byte when a global heap collection of the HDF5 file at `path` (where its
+/// variable-length strings are) would make HDF5 1.10 loop for ever or read out of bounds: every reader of
+/// dexsynth calls it before H5Fopen. A file that cannot be opened, or is not HDF5, passes (H5Fopen says why).
+void check_global_heaps(const std::filesystem::path& path);
+
 /// Writes the table to `path` atomically: into a temporary file beside it, flushed to disk, then renamed,
 /// so a reader (or a run killed at any moment) sees the old file or the whole new one, never a part.
 /// Throws InputError when the folder is not writable, std::runtime_error when writing fails (a full disk);
