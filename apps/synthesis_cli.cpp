@@ -178,6 +178,7 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
   }
   if (std::isfinite(args.table_height))
     options.table = TableConstraint{Eigen::Vector3d::UnitZ(), args.table_height};
+  as_usage([&] { check_synthesis_options(options); });  // options that contradict each other
   return options;
 }
 

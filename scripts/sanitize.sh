@@ -31,7 +31,10 @@ launcher=()
 command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 if [[ ! -f $out/build.ninja ]]; then
   mkdir -p "$out"
+  # No Python module: an instrumented extension cannot load into the uninstrumented /usr/bin/python3 (the
+  # sanitizer runtime must come first in the process); its C++ underneath is what the other tests cover.
   cmake -S "$root" -B "$out" -G Ninja -DCMAKE_BUILD_TYPE=None "${launcher[@]}" -DDEXSYNTH_BUILD_BENCHMARKS=OFF \
+    -DDEXSYNTH_WITH_PYTHON=OFF \
     -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
     -DCMAKE_EXE_LINKER_FLAGS="${flags#-O1 -g }" -DCMAKE_SHARED_LINKER_FLAGS="${flags#-O1 -g }" \
     > "$out/configure.log" 2>&1 || { tail -20 "$out/configure.log"; exit 1; }

@@ -77,6 +77,25 @@ GraspEnergy build_synthesis_energy(const HandModel& hand, const SynthesisObject&
   return energy;
 }
 
+void check_synthesis_options(const SynthesisOptions& options) {
+  if (options.palm) {
+    require_input(options.palm->direction_W.allFinite() && options.palm->direction_W.norm() > 1e-9,
+                  "synthesis: --palm-direction must be a non-zero vector");
+    require_input(options.palm->cone_degrees >= 0 && options.palm->cone_degrees <= 180,
+                  "synthesis: the palm cone must be within [0, 180] degrees");
+  }
+  if (options.palm && options.table) {
+    // A palm that must face up along the table normal would have to sit under the object, below the table.
+    const double angle = std::acos(std::clamp(
+        options.palm->direction_W.normalized().dot(options.table->normal_W.normalized()), -1.0, 1.0));
+    require_input(
+        angle + options.palm->cone_degrees * kDegree > M_PI / 2,
+        "synthesis: contradictory constraints: every palm direction allowed by the palm cone points up "
+        "from below the table plane");
+  }
+  if (options.solver == RefinementSolver::kNlopt) check_nlopt_algorithm(options.nlopt.algorithm);
+}
+
 namespace {
 
 void check_options(const HandModel& hand, const SynthesisObject& object, const SynthesisOptions& options) {
@@ -98,22 +117,7 @@ void check_options(const HandModel& hand, const SynthesisObject& object, const S
                 "synthesis: the object is " + std::to_string(1000 * extent.maxCoeff()) +
                     " mm across, less than half the fingertip thickness of hand '" + hand.name() + "' (" +
                     std::to_string(1000 * fingertip_size) + " mm): too small to grasp between fingers");
-  if (options.palm) {
-    require_input(options.palm->direction_W.allFinite() && options.palm->direction_W.norm() > 1e-9,
-                  "synthesis: --palm-direction must be a non-zero vector");
-    require_input(options.palm->cone_degrees >= 0 && options.palm->cone_degrees <= 180,
-                  "synthesis: the palm cone must be within [0, 180] degrees");
-  }
-  if (options.palm && options.table) {
-    // A palm that must face up along the table normal would have to sit under the object, below the table.
-    const double angle = std::acos(std::clamp(
-        options.palm->direction_W.normalized().dot(options.table->normal_W.normalized()), -1.0, 1.0));
-    require_input(
-        angle + options.palm->cone_degrees * kDegree > M_PI / 2,
-        "synthesis: contradictory constraints: every palm direction allowed by the palm cone points up "
-        "from below the table plane");
-  }
-  if (options.solver == RefinementSolver::kNlopt) check_nlopt_algorithm(options.nlopt.algorithm);
+  check_synthesis_options(options);
   for (size_t i = 0; i < options.initial_q_full.size(); ++i) {
     const Eigen::VectorXd& q = options.initial_q_full[i];
     require_input(q.size() == hand.num_full(), "synthesis: initial q " + std::to_string(i) + " has " +

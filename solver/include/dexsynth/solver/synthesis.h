@@ -107,6 +107,12 @@ struct SynthesisResult {
 /// Called after each finished grasp with (finished, total); from worker threads, serialised.
 using ProgressCallback = std::function<void(int, int)>;
 
+/// Throws InputError when options contradict themselves or are out of range, whatever the hand and
+/// object: the palm constraint (a non-zero direction, a cone within [0, 180] degrees), a palm cone that
+/// only allows palms facing up from under the table, an unknown NLopt algorithm. `synthesize` calls it;
+/// a command line calls it first to report these as usage errors.
+void check_synthesis_options(const SynthesisOptions& options);
+
 /// Synthesises options.num_grasps grasps. Throws InputError for bad options (N < 0, an object that is
 /// tiny next to the fingers, a NaN initial q, contradictory constraints) naming the option.
 SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
