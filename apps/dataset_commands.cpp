@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/dataset/build.h"
+#include "dexsynth/dataset/dro_export.h"
 #include "dexsynth/dataset/filter.h"
 #include "dexsynth/dataset/stats.h"
 #include "sim_cli.h"
@@ -172,7 +173,8 @@ void add_filter_command(CLI::App* dataset) {
   filter->add_option("--keep", f->keep, "Rows to keep: filter (the protocol's dataset filter), success, all")
       ->check(CLI::IsMember({"filter", "success", "all"}))
       ->capture_default_str();
-  filter->add_option("--hand", f->hand, "Hand URDF (default: the dataset's hand_urdf attribute)")->check(existing_file());
+  filter->add_option("--hand", f->hand, "Hand URDF (default: the dataset's hand_urdf attribute)")
+      ->check(existing_file());
   filter->add_option("--part-size", f->part_size, "Grasps per part file")->capture_default_str();
   filter
       ->add_option("--max-per-object", f->max_per_object,
@@ -188,7 +190,8 @@ void add_filter_command(CLI::App* dataset) {
   filter->callback([f] {
     apply_fast_paths_flag(f->no_fast_paths);
     require_usage(f->part_size >= 1, "--part-size: " + std::to_string(f->part_size) + " must be >= 1");
-    require_usage(f->threads >= 0, "--threads: " + std::to_string(f->threads) + " must be >= 0 (0: all cores)");
+    require_usage(f->threads >= 0,
+                  "--threads: " + std::to_string(f->threads) + " must be >= 0 (0: all cores)");
     require_usage(f->max_per_object >= 0,
                   "--max-per-object: " + std::to_string(f->max_per_object) + " must be >= 0 (0: all)");
     require_writable_output(f->out, "--out");
@@ -249,44 +252,78 @@ void add_stats_command(CLI::App* dataset) {
   });
 }
 
-/// `dataset export`: another layout, through the installed Python script.
+/// Runs `words` (a program and its arguments) and waits; true when it exited with status 0.
+bool run_program(std::vector<std::string> words) {
+  std::vector<char*> argv;
+  for (std::string& word : words) argv.push_back(word.data());
+  argv.push_back(nullptr);
+  const pid_t child = fork();
+  if (child == 0) {
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(child, &status, 0);
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
+/// `dataset export`: the D(R,O) Grasp code's data/ folder. The object files come from here, the torch
+/// files from the installed Python script; everything is written into a temporary folder renamed at the
+/// end, so an export is whole or absent.
 void add_export_command(CLI::App* dataset) {
   struct ExportArgs {
     std::string in, out, format = "dro", robot_name, q = "q";
+    DroExportOptions options;
   };
   auto e = std::make_shared<ExportArgs>();
   CLI::App* exporter = dataset->add_subcommand(
       "export",
-      "Write a dataset in another layout: dro = the D(R,O) Grasp code's torch file {'info': ..., "
-      "'metadata': [(q, object_name, robot_name), ...]} (needs python3-torch)");
+      "Write a dataset in another layout: dro = the D(R,O) Grasp code's data/ folder: "
+      "CMapDataset_filtered/cmap_dataset.pt ({'info': ..., 'metadata': [(q, object_name, robot_name), ...]}) "
+      "and split_train_validate_objects.json, data_urdf/object/C/N/N.stl, PointCloud/object/C/N.pt (512 x 6 "
+      "points and normals) (needs python3-torch)");
   exporter->add_option("--in", e->in, "Dataset file")->required()->check(existing_file());
-  exporter->add_option("--out", e->out, "Output file (.pt)")->required();
+  exporter->add_option("--out", e->out, "Output folder (the D(R,O) code's data/); must not exist yet")
+      ->required();
   exporter->add_option("--format", e->format, "Layout")->check(CLI::IsMember({"dro"}))->capture_default_str();
   exporter->add_option("--robot-name", e->robot_name, "robot_name in the file (default: the hand's name)");
   exporter
       ->add_option("--q", e->q, "Which joint vector: q (the optimised grasp) or q_final (after simulation)")
       ->check(CLI::IsMember({"q", "q_final"}))
       ->capture_default_str();
+  exporter
+      ->add_option("--validate-fraction", e->options.validate_fraction,
+                   "Share of the objects held out as unseen (the split's 'validate' list)")
+      ->check(CLI::Range(0.0, 0.99))
+      ->capture_default_str();
+  exporter->add_option("--seed", e->options.seed, "Seed of the split and of the object point clouds")
+      ->capture_default_str();
   exporter->callback([e] {
-    require_usage(fs::exists(e->in), "--in '" + e->in + "': no such file");
+    require_usage(!fs::exists(e->out),
+                  "--out '" + e->out + "': exists already (the export makes a new folder)");
     require_writable_output(e->out, "--out");
     const fs::path script = find_script("export_dro.py");
-    std::vector<std::string> words = {"/usr/bin/python3", script.string(), e->in, e->out, "--q", e->q};
-    if (!e->robot_name.empty()) words.insert(words.end(), {"--robot-name", e->robot_name});
-    std::vector<char*> argv;
-    for (std::string& word : words) argv.push_back(word.data());
-    argv.push_back(nullptr);
-    const pid_t child = fork();
-    if (child == 0) {
-      execv(argv[0], argv.data());
-      _exit(127);
+    const fs::path out = fs::absolute(e->out);
+    const fs::path temporary = out.string() + ".tmp-" + std::to_string(::getpid());
+    try {
+      const Table table = as_file_error(e->in, [&] { return read_table(e->in); });
+      fs::create_directories(temporary);
+      const fs::path objects_file = temporary / "objects.h5";
+      const ObjectSplit split = write_dro_objects(table, e->options, temporary, objects_file);
+      std::vector<std::string> words = {"/usr/bin/python3",    script.string(), e->in, temporary.string(),
+                                        objects_file.string(), "--q",           e->q};
+      if (!e->robot_name.empty()) words.insert(words.end(), {"--robot-name", e->robot_name});
+      require_input(run_program(words),
+                    "dataset export: " + script.string() + " failed (see its message above)");
+      fs::remove(objects_file);
+      fs::rename(temporary, out);
+      std::cout << "dataset export: " << split.train.size() << " train and " << split.validate.size()
+                << " validate objects -> " << out.string() << "\n";
+    } catch (...) {
+      std::error_code ignored;
+      fs::remove_all(temporary, ignored);
+      throw;
     }
-    int status = 0;
-    waitpid(child, &status, 0);
-    require_input(WIFEXITED(status) && WEXITSTATUS(status) == 0,
-                  "dataset export: " + script.string() + " failed (exit " +
-                      std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
-                      "; see its message above)");
   });
 }
 

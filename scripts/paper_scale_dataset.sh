@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The paper-scale dataset (docs/DATASET.md): the 54 shared objects and the 24 built-in ones, 1000 grasps
 # each, for one hand; built, filtered under `paper`, and the kept grasps re-tested under `strict`; then the
-# statistics. Every stage resumes: after a stop, run the same command again.
+# statistics and the D(R,O) export. Every stage resumes: after a stop, run the same command again.
 # Usage: scripts/paper_scale_dataset.sh OUT_DIR [HAND_URDF] [GRASPS_PER_OBJECT]
 # DEXSYNTH picks the program (default build/apps/dexsynth); stage wall times go to OUT_DIR/timing.txt.
 set -euo pipefail
@@ -27,4 +27,7 @@ stage filter-paper "$dexsynth" dataset filter --in "$out/grasps.h5" --protocol p
 stage retest-strict "$dexsynth" dataset filter --in "$out/filtered-paper.h5" --protocol strict --keep all \
   --out "$out/filtered-paper-strict.h5" --progress
 "$dexsynth" dataset stats "$out/filtered-paper-strict.h5" --csv "$out/stats.csv" > "$out/stats.md"
+# The kept grasps with their post-simulation q, in the D(R,O) Grasp code's data/ layout (written whole or
+# not at all: a finished export is left alone when the script runs again).
+[[ -d $out/dro ]] || "$dexsynth" dataset export --in "$out/filtered-paper.h5" --format dro --q q_final --out "$out/dro"
 echo "paper_scale_dataset: $out/stats.md"

@@ -59,20 +59,30 @@ Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
   return table;
 }
 
+namespace {
+
+bool is_procedural(const std::string& source) {
+  return !std::filesystem::exists(source) && source.find(':') != std::string::npos;
+}
+
+}  // namespace
+
+ObjectModel load_object_model(const std::string& source, const ObjectOptions& options) {
+  return is_procedural(source) ? ObjectModel::procedural(ProceduralShape::parse(source), 64, options)
+                               : ObjectModel::from_mesh_file(source, options);
+}
+
 SynthesisTarget load_synthesis_target(const std::string& source, const std::string& distance,
                                       std::uint64_t seed, const std::filesystem::path& grid_file) {
   ObjectOptions object_options;
   object_options.grid_file = grid_file;
   // Without a run's own file, the user's grid cache: a mesh seen before loads in milliseconds.
   if (grid_file.empty()) object_options.grid_cache_directory = default_grid_cache_directory();
-  const bool is_file = std::filesystem::exists(source);
-  const bool procedural = !is_file && source.find(':') != std::string::npos;
   // A procedural shape's distance is analytic: its grid would be built for nothing.
-  if (procedural && (distance == "default" || distance == "analytic")) object_options.build_grid = false;
+  if (is_procedural(source) && (distance == "default" || distance == "analytic"))
+    object_options.build_grid = false;
   SynthesisTarget target;
-  target.model = std::make_unique<ObjectModel>(
-      procedural ? ObjectModel::procedural(ProceduralShape::parse(source), 64, object_options)
-                 : ObjectModel::from_mesh_file(source, object_options));
+  target.model = std::make_unique<ObjectModel>(load_object_model(source, object_options));
   const DistanceMode mode =
       distance == "default"  ? ObjectModelField::default_mode(*target.model)
       : distance == "cached" ? DistanceMode::kCached

@@ -4,11 +4,14 @@
 
 #include <array>
 #include <cctype>
-
+#include <cerrno>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <unordered_map>
 
 #include <assimp/postprocess.h>
@@ -89,8 +92,9 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
       require_input(piece.vertices.row(v).allFinite(), "mesh '" + file + "': vertex " + std::to_string(v) +
                                                            " of piece '" + source.mName.C_Str() +
                                                            "' is not finite (NaN or infinity)");
-      require_within_range(piece.vertices.row(v).transpose(), "mesh '" + file + "': vertex " + std::to_string(v) +
-                                                                  " of piece '" + source.mName.C_Str() + "'");
+      require_within_range(
+          piece.vertices.row(v).transpose(),
+          "mesh '" + file + "': vertex " + std::to_string(v) + " of piece '" + source.mName.C_Str() + "'");
     }
     int num_triangles = 0;
     for (unsigned f = 0; f < source.mNumFaces; ++f) num_triangles += source.mFaces[f].mNumIndices == 3;
@@ -124,7 +128,8 @@ void require_ply_header(const std::filesystem::path& path, const std::string& fi
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line == "end_header") return;
   }
-  throw InputError("mesh '" + file + "': the PLY header has no 'end_header' line (a truncated or corrupt file)");
+  throw InputError("mesh '" + file +
+                   "': the PLY header has no 'end_header' line (a truncated or corrupt file)");
 }
 
 /// A small OBJ reader for files assimp refuses, such as the YCB meshes whose faces name texture coordinates
@@ -224,7 +229,8 @@ std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path, co
       for (unsigned f = 0; f < scene->mMeshes[m]->mNumFaces; ++f)
         require_input(scene->mMeshes[m]->mFaces[f].mNumIndices > 0 && scene->mMeshes[m]->mFaces[f].mIndices,
                       "mesh '" + file + "': face " + std::to_string(f) + " of piece '" +
-                          scene->mMeshes[m]->mName.C_Str() + "' has no vertices (a truncated or corrupt file)");
+                          scene->mMeshes[m]->mName.C_Str() +
+                          "' has no vertices (a truncated or corrupt file)");
     scene = importer.ApplyPostProcessing(aiProcess_Triangulate);
   }
   if (scene == nullptr || scene->mRootNode == nullptr) {
@@ -244,6 +250,35 @@ std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path, co
 
 TriangleMesh load_mesh(const std::filesystem::path& path, const Eigen::Vector3d& scale) {
   return merge_meshes(load_mesh_pieces(path, scale));
+}
+
+void write_binary_stl(const TriangleMesh& mesh, const std::filesystem::path& path) {
+  static_assert(sizeof(float) == 4 && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
+                "STL stores little-endian float32: written here as the machine holds them");
+  std::ofstream out(path, std::ios::binary);
+  const auto fail = [&] {
+    throw std::system_error(errno != 0 ? errno : EIO, std::generic_category(),
+                            "writing '" + path.string() + "'");
+  };
+  if (!out) fail();
+  char header[80] = {};
+  std::strncpy(header, "dexsynth binary STL", sizeof header);
+  out.write(header, sizeof header);
+  const std::uint32_t count = static_cast<std::uint32_t>(mesh.num_faces());
+  out.write(reinterpret_cast<const char*>(&count), 4);
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d normal = mesh.face_area_vector(f).normalized();
+    float record[12];
+    for (int k = 0; k < 3; ++k) record[k] = static_cast<float>(std::isfinite(normal[k]) ? normal[k] : 0.0);
+    for (int corner = 0; corner < 3; ++corner)
+      for (int k = 0; k < 3; ++k)
+        record[3 + 3 * corner + k] = static_cast<float>(mesh.vertices(mesh.faces(f, corner), k));
+    out.write(reinterpret_cast<const char*>(record), sizeof record);
+    const std::uint16_t attributes = 0;
+    out.write(reinterpret_cast<const char*>(&attributes), 2);
+  }
+  out.close();
+  if (!out) fail();
 }
 
 }  // namespace dexsynth

@@ -14,6 +14,7 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
 #include "dexsynth/dataset/build.h"
+#include "dexsynth/dataset/dro_export.h"
 #include "dexsynth/dataset/filter.h"
 #include "dexsynth/dataset/object_set.h"
 #include "dexsynth/dataset/stats.h"
@@ -34,6 +35,32 @@ fs::path scratch(const std::string& name) {
   fs::remove_all(folder);
   fs::create_directories(folder);
   return folder;
+}
+
+// The train / unseen-object split: the count the fraction asks for, each side sorted, every name on one
+// side, the same whatever order the names come in, a different one for another seed.
+TEST(ObjectSplit, CountsOrderAndSeed) {
+  std::vector<std::string> names;
+  for (int i = 0; i < 78; ++i) names.push_back("collection+object_" + std::to_string(i));
+  const ObjectSplit split = split_objects(names, 0.125, 7);
+  EXPECT_EQ(split.validate.size(), 10u);  // round(0.125 x 78) = round(9.75)
+  EXPECT_EQ(split.train.size(), 68u);
+  EXPECT_TRUE(std::is_sorted(split.train.begin(), split.train.end()));
+  EXPECT_TRUE(std::is_sorted(split.validate.begin(), split.validate.end()));
+  std::vector<std::string> all = split.train;
+  all.insert(all.end(), split.validate.begin(), split.validate.end());
+  std::sort(all.begin(), all.end());
+  std::vector<std::string> sorted_names = names;
+  std::sort(sorted_names.begin(), sorted_names.end());
+  EXPECT_EQ(all, sorted_names);
+  std::vector<std::string> reversed(names.rbegin(), names.rend());
+  EXPECT_EQ(split_objects(reversed, 0.125, 7).validate, split.validate);
+  EXPECT_NE(split_objects(names, 0.125, 8).validate, split.validate);
+  EXPECT_EQ(split_objects(names, 0.0, 7).validate.size(), 0u);
+  EXPECT_EQ(split_objects({"a+b", "a+c"}, 0.01, 7).validate.size(), 1u);  // at least one held out
+  EXPECT_EQ(split_objects({"a+b"}, 0.5, 7).validate.size(), 0u);          // and never every object
+  EXPECT_THROW(split_objects(names, 1.0, 7), InputError);
+  EXPECT_THROW(split_objects({"a+b", "a+b"}, 0.5, 7), InputError);
 }
 
 TEST(Table, EveryElementTypeSurvivesAWriteAndRead) {

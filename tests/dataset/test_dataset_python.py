@@ -33,6 +33,68 @@ def quaternion_matrix(w, x, y, z):
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
+def read_binary_stl(path):
+    """Triangles (F x 3 x 3) of a binary STL, parsed here (not by dexsynth's reader)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
+    record = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attributes", "<u2")])
+    assert len(data) == 84 + count * record.itemsize, f"{path}: {len(data)} bytes for {count} triangles"
+    return np.frombuffer(data, dtype=record, count=count, offset=84)["corners"].astype(np.float64)
+
+
+def check_dro_export(dexsynth, work, kept, check):
+    """The export read the way the D(R,O) Grasp code's loader reads its data/ folder."""
+    import torch
+    data = f"{work}/dro"
+    run(dexsynth, "dataset", "export", "--in", f"{work}/kept.h5", "--format", "dro", "--out", data)
+    again = subprocess.run([dexsynth, "dataset", "export", "--in", f"{work}/kept.h5", "--out", data],
+                           capture_output=True, text=True)
+    check(again.returncode == 2 and "exists already" in again.stderr, f"export over an existing folder: {again}")
+    check(not [n for n in os.listdir(work) if ".tmp-" in n], "no temporary export folder left")
+    with open(f"{data}/CMapDataset_filtered/split_train_validate_objects.json") as f:
+        split = json.load(f)
+    with h5py.File(f"{work}/kept.h5", "r") as f:
+        names = list(f["objects/name"].asstr()[:])
+        q_file = f["q"][:]
+        index = f["object_index"][:]
+        joint_names = list(f.attrs["joint_names"])
+        volumes = dict(zip(names, f["objects/volume"][:]))
+    check(sorted(split) == ["train", "validate"], f"split keys {sorted(split)}")
+    check(sorted(split["train"] + split["validate"]) == sorted(names), f"split covers the objects: {split}")
+    check(not set(split["train"]) & set(split["validate"]), "train and validate are disjoint")
+    check(len(split["validate"]) == 1, f"one object in eight, at least one, held out: {split['validate']}")
+    metadata = torch.load(f"{data}/CMapDataset_filtered/cmap_dataset.pt")["metadata"]
+    robot = metadata[0][2] if metadata else ""
+    # The loader: [m for m in metadata if m[1] in object_names and m[2] in robot_names], per side.
+    sides = {side: [m for m in metadata if m[1] in split[side] and m[2] == robot] for side in split}
+    check(sum(len(v) for v in sides.values()) == kept == len(metadata), "every kept grasp on one side")
+    for i, (q, object_name, robot_name) in enumerate(metadata):
+        check(q.dtype == torch.float32 and tuple(q.shape) == (len(joint_names),), f"q {i}: {q.dtype} {q.shape}")
+        check(np.allclose(q.numpy(), q_file[i].astype(np.float32)), f"q {i} equals the file's")
+        check(object_name == names[index[i]], f"object name {i}")
+    for name in names:
+        collection, stem = name.split("+", 1)
+        triangles = read_binary_stl(f"{data}/data_urdf/object/{collection}/{stem}/{stem}.stl")
+        # Divergence theorem: the volume the mesh encloses, against the dataset's own figure.
+        volume = np.einsum("ij,ij->i", triangles[:, 0], np.cross(triangles[:, 1], triangles[:, 2])).sum() / 6
+        check(abs(volume / volumes[name] - 1) < 1e-4, f"{name}: STL volume {volume} vs dataset {volumes[name]}")
+        cloud = torch.load(f"{data}/PointCloud/object/{collection}/{stem}.pt")
+        check(cloud.dtype == torch.float32 and tuple(cloud.shape) == (512, 6), f"{name}: cloud {cloud.shape}")
+        normals = cloud[:, 3:].numpy().astype(np.float64)
+        check(np.allclose(np.linalg.norm(normals, axis=1), 1, atol=1e-5), f"{name}: unit normals")
+        if name.startswith("builtin+sphere_"):
+            radius = float(name.split("_")[1])
+            points = cloud[:, :3].numpy().astype(np.float64)
+            r = np.linalg.norm(points, axis=1)
+            check(np.all(np.abs(r - radius) < 0.01 * radius), f"{name}: cloud radius {r.min()}..{r.max()}")
+            check(np.all(np.einsum("ij,ij->i", normals, points / r[:, None]) > 0.99), f"{name}: normals radial")
+            # Farthest-point sampling spreads the cloud: no two of 512 points on a sphere closer than 1/10
+            # of the spacing of a uniform cover (4 pi r^2 / 512 per point).
+            gaps = np.linalg.norm(points[:, None] - points[None], axis=2) + np.eye(len(points))
+            check(gaps.min() > 0.1 * math.sqrt(4 * math.pi * radius ** 2 / 512), f"{name}: min gap {gaps.min()}")
+
+
 def main(dexsynth, hand, work):
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
@@ -94,15 +156,7 @@ def main(dexsynth, hand, work):
     except ImportError:
         torch = None
     if torch is not None:
-        run(dexsynth, "dataset", "export", "--in", f"{work}/kept.h5", "--format", "dro", "--out", f"{work}/dro.pt")
-        data = torch.load(f"{work}/dro.pt")
-        check(set(data) == {"info", "metadata"}, f"dro keys {set(data)}")
-        check(len(data["metadata"]) == kept, "dro metadata count")
-        if kept:
-            q0, object_name, robot_name = data["metadata"][0]
-            with h5py.File(f"{work}/kept.h5", "r") as f:
-                check(np.allclose(q0.numpy(), f["q"][0].astype(np.float32)), "dro q")
-                check(object_name == f["objects/name"].asstr()[f["object_index"][0]], "dro object name")
+        check_dro_export(dexsynth, work, kept, check)
         print("test_dataset_python: D(R,O) export checked with torch", torch.__version__)
     elif os.environ.get("CI") == "true":
         failures.append("PyTorch is not installed (python3-torch, scripts/install-deps.sh --tests): in CI the "

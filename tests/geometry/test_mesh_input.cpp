@@ -2,12 +2,15 @@
 
 #include <cstring>
 #include <fstream>
+#include <iterator>
+#include <system_error>
 
 #include <gtest/gtest.h>
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/geometry/mesh_repair.h"
 #include "dexsynth/geometry/object_model.h"
+#include "dexsynth/geometry/procedural.h"
 
 namespace dexsynth {
 namespace {
@@ -24,18 +27,10 @@ const char* kTetraObj =
     "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
 
 std::string binary_stl(const TriangleMesh& mesh) {
-  std::string out(80, ' ');
-  const std::uint32_t count = mesh.num_faces();
-  out.append(reinterpret_cast<const char*>(&count), 4);
-  for (int f = 0; f < mesh.num_faces(); ++f) {
-    float values[12] = {0, 0, 0};
-    for (int k = 0; k < 3; ++k)
-      for (int a = 0; a < 3; ++a)
-        values[3 + 3 * k + a] = static_cast<float>(mesh.vertices(mesh.faces(f, k), a));
-    out.append(reinterpret_cast<const char*>(values), sizeof values);
-    out.append(2, '\0');
-  }
-  return out;
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / "dexsynth_geometry_written.stl";
+  write_binary_stl(mesh, path);
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 std::string ascii_stl(const TriangleMesh& mesh) {
@@ -105,6 +100,31 @@ TEST(MeshInput, EveryFormatGivesTheSameSolid) {
                   .mass_properties()
                   .volume,
               1e-9 / 6.0, 1e-18);
+}
+
+// write_binary_stl read back by assimp (not by dexsynth's code): the same triangles at float precision, in
+// the same winding (face normals point out: the enclosed volume stays positive), and a clear error when
+// the file cannot be written.
+TEST(MeshInput, WrittenBinaryStlReadsBackThroughAssimp) {
+  const TriangleMesh torus =
+      ObjectModel::procedural(ProceduralShape::parse("torus:0.05,0.015"), 24, quick()).mesh();
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / "dexsynth_geometry_torus.stl";
+  write_binary_stl(torus, path);
+  EXPECT_EQ(std::filesystem::file_size(path), 84u + 50u * torus.num_faces());
+  const TriangleMesh back = load_mesh(path);
+  ASSERT_EQ(back.num_faces(), torus.num_faces());
+  double max_error = 0.0;
+  for (int f = 0; f < torus.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k)
+      max_error =
+          std::max(max_error, (back.vertices.row(back.faces(f, k)) - torus.vertices.row(torus.faces(f, k)))
+                                  .cwiseAbs()
+                                  .maxCoeff());
+  EXPECT_LT(max_error, 1e-8);  // float32 of values under 0.07 m
+  EXPECT_NEAR(back.surface_area(), torus.surface_area(), 1e-6 * torus.surface_area());
+  EXPECT_NEAR(ObjectModel::from_mesh(back, "torus back", quick()).mass_properties().volume,
+              ObjectModel::from_mesh(torus, "torus", quick()).mass_properties().volume, 1e-9);
+  EXPECT_THROW(write_binary_stl(torus, "/nonexistent-folder/torus.stl"), std::system_error);
 }
 
 TEST(MeshInput, ObjGroupsArePieces) {

@@ -28,6 +28,9 @@ struct SynthesisTarget {
   SynthesisObject view() const { return {*field, surface}; }
 };
 
+/// The object of `source`, a mesh file or a procedural spec (sphere:0.04), in the frame synthesis uses.
+ObjectModel load_object_model(const std::string& source, const ObjectOptions& options = {});
+
 /// `source` is a mesh file or a procedural spec; `distance` is default|cached|exact|analytic; the
 /// surface samples come from `seed`. A non-empty `grid_file` caches the distance grid there.
 SynthesisTarget load_synthesis_target(const std::string& source, const std::string& distance,

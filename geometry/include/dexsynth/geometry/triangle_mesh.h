@@ -41,4 +41,8 @@ std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path,
 TriangleMesh load_mesh(const std::filesystem::path& path,
                        const Eigen::Vector3d& scale = Eigen::Vector3d::Ones());
 
+/// Writes `mesh` as a binary STL (little-endian float32, face normals from the winding). Throws
+/// std::system_error with errno's reason when the file cannot be written.
+void write_binary_stl(const TriangleMesh& mesh, const std::filesystem::path& path);
+
 }  // namespace dexsynth
