@@ -5,7 +5,8 @@
 # place, never copied into the repository) and files the program writes (grasp, results, matrix files of
 # tests/reliability/make_bad_inputs.sh, made with build/apps/dexsynth), runs each target for SECONDS and
 # reports executions, corpus size and findings. A finding's input is kept in build-fuzz/artifacts/TARGET/.
-# Usage: scripts/fuzz.sh SECONDS [TARGET...]   (default: every target; SECONDS 0: build and seed only)
+# Usage: scripts/fuzz.sh SECONDS [TARGET...]   (default: every target; SECONDS 0: build and seed only).
+# On 2 cores: build once (SECONDS 0), then two invocations with disjoint TARGETs side by side.
 set -euo pipefail
 seconds=${1:?usage: scripts/fuzz.sh SECONDS [TARGET...]}
 shift
@@ -29,9 +30,11 @@ if [[ ! -f $out/build.ninja ]]; then
 fi
 ninja -C "$out" "${targets[@]}"
 
-# --- seed corpora (rebuilt each time; what the fuzzer added before is kept in corpus/TARGET/) ---
-seeds=$out/seeds
-rm -rf "$seeds"
+# --- seed corpora (made afresh by each invocation in its own temporary folder, so that two invocations with
+# different targets can run at once; what the fuzzer added before is kept in corpus/TARGET/) ---
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+seeds=$work/seeds
 mkdir -p "$seeds"/{urdf,obj,stl,ply,h5,dro}
 cp "$root"/assets/demo_hand/*.urdf "$seeds/urdf/"
 if [[ -d $assets/hands ]]; then
@@ -42,8 +45,6 @@ if [[ -d $assets/hands ]]; then
 else
   echo "fuzz: no shared assets at $assets (set DEXSYNTH_ASSETS): seeds from the project only"
 fi
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
 dexsynth=${DEXSYNTH:-$root/build/apps/dexsynth}
 if [[ -x $dexsynth ]]; then
   bash "$root/tests/reliability/make_bad_inputs.sh" "$dexsynth" "$root/assets/demo_hand/demo_hand.urdf" "$work/in" > /dev/null
@@ -93,6 +94,10 @@ leak:libassimp.so
 leak:libhdf5_serial.so
 SUPP
 export LSAN_OPTIONS=suppressions=$out/lsan.txt:print_suppressions=0
+# HDF5 asks malloc for sizes read from the file (a metadata entry of 0x2525252500000158 bytes, found by
+# fuzz_grasp_file: tests/reliability/regressions/hdf5_huge_metadata_allocation.h5) and reports a NULL as
+# an error, which dexsynth turns into "not an HDF5 file"; ASan would abort on the request instead.
+export ASAN_OPTIONS=allocator_may_return_null=1
 export UBSAN_OPTIONS=print_stacktrace=1
 
 [[ $seconds -gt 0 ]] || exit 0

@@ -67,7 +67,9 @@ cat > "$supp/tsan.txt" << 'SUPP'
 race:libtbb.so
 called_from_lib:libtbb.so
 SUPP
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1
+# allocator_may_return_null: HDF5 asks malloc for sizes read from a corrupt file and handles the NULL
+# (tests/reliability/regressions/hdf5_huge_metadata_allocation.h5, docs/RELIABILITY.md); ASan would abort.
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:allocator_may_return_null=1
 export LSAN_OPTIONS=suppressions=$supp/lsan.txt:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export TSAN_OPTIONS=suppressions=$supp/tsan.txt:halt_on_error=1:second_deadlock_stack=1

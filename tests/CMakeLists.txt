@@ -31,8 +31,11 @@ if(DEXSYNTH_WITH_PYTHON)
 endif()
 
 # A user's project finds the installed package and links the modules (tests/consumer).
+# It is compiled with this build's own flags: a program without the sanitizers cannot load libraries built
+# with them (scripts/sanitize.sh), as a user's project would not mix them either.
 add_test(NAME install_and_consume
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          "-DCONSUMER_CXX_FLAGS=${CMAKE_CXX_FLAGS}" "-DCONSUMER_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
           -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_check
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)

@@ -1,5 +1,5 @@
 #pragma once
-// Small pieces of the HDF5 C API shared by the grasp files and the generic tables (private to sim/).
+// Small pieces of the HDF5 C API shared by the grasp files and the generic tables (private to io/).
 
 #include <algorithm>
 #include <stdexcept>
@@ -35,8 +35,9 @@ struct Handle {
   bool ok() const { return id >= 0; }
 };
 
-inline void check(herr_t status, const std::string& what) {
-  if (status < 0) throw std::runtime_error("HDF5: " + what + " failed");
+/// A read that fails is a bad file (truncated, corrupt), not a broken program: an InputError.
+inline void check_read(herr_t status, const std::string& what) {
+  require_input(status >= 0, what + " failed (a truncated or corrupt file)");
 }
 
 inline hid_t vlen_utf8() {
@@ -66,7 +67,7 @@ inline std::vector<std::string> read_strings(hid_t attribute) {
   } else {
     const size_t size = H5Tget_size(type);
     std::vector<char> buffer(size * count + 1, '\0');
-    check(H5Aread(attribute, type, buffer.data()), "reading a string attribute");
+    check_read(H5Aread(attribute, type, buffer.data()), "reading a string attribute");
     for (hssize_t i = 0; i < count; ++i) {
       std::string s(buffer.data() + i * size, size);
       s.erase(s.find_last_not_of(std::string("\0 ", 2)) + 1);

@@ -81,7 +81,7 @@ Array read_array(hid_t file, const std::string& name, const std::string& where) 
       if (count > 0) H5Dvlen_reclaim(memory, space, H5P_DEFAULT, buffer.data());
     } else {
       std::vector<char> buffer(size * count + 1, '\0');
-      if (count > 0) check(H5Dread(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), what);
+      if (count > 0) check_read(H5Dread(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), what);
       for (size_t i = 0; i < count; ++i) {
         std::string s(buffer.data() + i * size, size);
         s.erase(s.find_last_not_of(std::string("\0 ", 2)) + 1);
@@ -129,7 +129,7 @@ herr_t collect_attribute(hid_t location, const char* name, const H5A_info_t*, vo
     table.string_attributes[name] = {read_strings(attribute), scalar};
   } else if ((H5Tget_class(type) == H5T_FLOAT || H5Tget_class(type) == H5T_INTEGER) && scalar) {
     double value = 0.0;
-    check(H5Aread(attribute, H5T_NATIVE_DOUBLE, &value), std::string("reading attribute ") + name);
+    check_read(H5Aread(attribute, H5T_NATIVE_DOUBLE, &value), std::string("reading attribute ") + name);
     table.number_attributes[name] = value;
   }
   return 0;
@@ -256,11 +256,11 @@ Table read_table(const std::filesystem::path& path) {
   Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   require_input(file.ok(), where + ": not an HDF5 file (or truncated)");
   std::vector<std::string> names;
-  check(H5Lvisit(file, H5_INDEX_NAME, H5_ITER_INC, collect_dataset, &names), where + ": listing datasets");
+  check_read(H5Lvisit(file, H5_INDEX_NAME, H5_ITER_INC, collect_dataset, &names), where + ": listing datasets");
   Table table;
   for (const std::string& name : names) table.arrays[name] = read_array(file, name, where);
   hsize_t index = 0;
-  check(H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_INC, &index, collect_attribute, &table),
+  check_read(H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_INC, &index, collect_attribute, &table),
         where + ": reading attributes");
   return table;
 }
