@@ -29,6 +29,9 @@ add_subdirectory(reliability)
 if(DEXSYNTH_WITH_PYTHON)
   add_subdirectory(python)
 endif()
+if(DEXSYNTH_WITH_TORCH)
+  add_subdirectory(learning)
+endif()
 
 # A user's project finds the installed package and links the modules (tests/consumer).
 add_test(NAME install_and_consume

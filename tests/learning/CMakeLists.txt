@@ -1,0 +1,1 @@
+dexsynth_add_test(test_dro_net SOURCES test_dro_net.cpp LIBS dexsynth::learning)
