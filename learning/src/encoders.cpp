@@ -37,15 +37,21 @@ torch::Tensor knn_graph(const torch::Tensor& points, int64_t k) {
   return std::get<1>(squared.topk(k, /*dim=*/-1, /*largest=*/false, /*sorted=*/true));
 }
 
-torch::Tensor edge_features(const torch::Tensor& features, const torch::Tensor& graph) {
+namespace {
+// (B, N, C) features of each point's neighbours on a graph (B, N, k) -> (B, N, k, C): x_j.
+torch::Tensor gather_neighbours(const torch::Tensor& features, const torch::Tensor& graph) {
   const int64_t batch = features.size(0), points = features.size(1), channels = features.size(2);
-  const int64_t k = graph.size(2);
   // Neighbour j of point i of sample b is row b * N + j of the flattened (B N, C) features.
   const torch::Tensor offsets = torch::arange(batch, graph.options()).view({batch, 1, 1}) * points;
-  const torch::Tensor neighbours = features.reshape({batch * points, channels})
-                                       .index_select(0, (graph + offsets).reshape({-1}))
-                                       .view({batch, points, k, channels});  // (B, N, k, C): x_j
-  const torch::Tensor centres = features.unsqueeze(2).expand({batch, points, k, channels});   // x_i
+  return features.reshape({batch * points, channels})
+      .index_select(0, (graph + offsets).reshape({-1}))
+      .view({batch, points, graph.size(2), channels});
+}
+}  // namespace
+
+torch::Tensor edge_features(const torch::Tensor& features, const torch::Tensor& graph) {
+  const torch::Tensor neighbours = gather_neighbours(features, graph);        // (B, N, k, C): x_j
+  const torch::Tensor centres = features.unsqueeze(2).expand_as(neighbours);  // x_i
   return torch::cat({neighbours - centres, centres}, -1).permute({0, 3, 1, 2}).contiguous();  // (B, 2C, N, k)
 }
 
@@ -61,8 +67,35 @@ EdgeConvStackImpl::EdgeConvStackImpl(int64_t in_features, const std::vector<int6
 }
 
 torch::Tensor EdgeConvStackImpl::forward(const torch::Tensor& features, const torch::Tensor& graph) {
+  // The first convolution split: W [x_j - x_i; x_i] = W_d x_j + (W_c - W_d) x_i with W = [W_d | W_c], so
+  // each point is projected once and the projections gathered: k times fewer multiply-adds than convolving
+  // the (B, 2C, N, k) edge features, which are never built (the CVAE's have 2 (3 + E) channels).
+  const int64_t channels = features.size(2);
+  const torch::Tensor weight =
+      (*layers_.front())[0]->as<torch::nn::Conv2dImpl>()->weight.flatten(1);  // (C_1, 2C)
+  const torch::Tensor w_difference = weight.narrow(1, 0, channels);
+  const torch::Tensor w_centre = weight.narrow(1, channels, channels);
+  const torch::Tensor neighbour_part = gather_neighbours(torch::matmul(features, w_difference.t()), graph);
+  const torch::Tensor centre_part = torch::matmul(features, (w_centre - w_difference).t()).unsqueeze(2);
+  torch::Tensor x = (neighbour_part + centre_part).permute({0, 3, 1, 2}).contiguous();  // (B, C_1, N, k)
+  std::vector<torch::Tensor> maxima;                                                    // each (B, C_l, N)
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    // Layer 1's convolution is done above; its BatchNorm and LeakyReLU, and every later layer, here.
+    if (l == 0) {
+      x = (*layers_[0])[1]->as<torch::nn::BatchNorm2dImpl>()->forward(x);
+      x = torch::leaky_relu(x, 0.2);
+    } else {
+      x = layers_[l]->forward(x);
+    }
+    maxima.push_back(std::get<0>(x.max(/*dim=*/-1)));
+  }
+  return torch::cat(maxima, 1);
+}
+
+torch::Tensor EdgeConvStackImpl::forward_edge_features(const torch::Tensor& features,
+                                                       const torch::Tensor& graph) {
   torch::Tensor x = edge_features(features, graph);  // (B, 2C, N, k)
-  std::vector<torch::Tensor> maxima;                 // each (B, C_l, N)
+  std::vector<torch::Tensor> maxima;
   for (auto& layer : layers_) {
     x = layer->forward(x);
     maxima.push_back(std::get<0>(x.max(/*dim=*/-1)));

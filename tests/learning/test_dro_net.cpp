@@ -137,6 +137,31 @@ TEST(EdgeFeatures, AreNeighbourMinusCentreThenCentre) {
         }
 }
 
+TEST(EdgeConvStack, SplitFirstConvolutionEqualsConvolvingEdgeFeatures) {
+  torch::manual_seed(23);
+  const int64_t channels = 7;  // any per-point features, as the CVAE's coordinates + embeddings
+  EdgeConvStack stack(channels, std::vector<int64_t>{16, 16, 32, 32, 48});
+  const torch::Tensor features = torch::randn({2, 30, channels}, torch::requires_grad());
+  const torch::Tensor graph = knn_graph(random_cloud(2, 30, 24), 8);
+  for (bool training : {true, false}) {
+    stack->train(training);
+    const torch::Tensor split = stack->forward(features, graph);
+    const torch::Tensor reference = stack->forward_edge_features(features, graph);
+    ASSERT_EQ(split.sizes(), (std::vector<int64_t>{2, 16 + 16 + 32 + 32 + 48, 30}));
+    EXPECT_LT(max_abs_difference(split, reference), 1e-5) << "training " << training;
+    // And the same gradients, for the features and the first convolution.
+    const torch::Tensor weights = torch::randn_like(split);
+    const auto gradients = [&](const torch::Tensor& out) {
+      return torch::autograd::grad({(out * weights).sum()}, {features, stack->parameters().front()});
+    };
+    const auto split_gradients = gradients(split), reference_gradients = gradients(reference);
+    for (size_t i = 0; i < split_gradients.size(); ++i)
+      EXPECT_LT(max_abs_difference(split_gradients[i], reference_gradients[i]),
+                1e-5 * std::max(1.0, reference_gradients[i].abs().max().item<double>()))  // float32 sums
+          << i;
+  }
+}
+
 TEST(DgcnnEncoder, GivesPerPointEmbeddingsThatFollowAPermutation) {
   torch::manual_seed(3);
   const DroNetConfig config = DroNetConfig::small();

@@ -64,8 +64,11 @@ torch::Tensor edge_features(const torch::Tensor& features, const torch::Tensor& 
 class EdgeConvStackImpl : public torch::nn::Module {
  public:
   EdgeConvStackImpl(int64_t in_features, const std::vector<int64_t>& channels);
-  /// features (B, N, C_in), graph (B, N, k) -> the maxima concatenated (B, sum(channels), N).
+  /// features (B, N, C_in), graph (B, N, k) -> the maxima concatenated (B, sum(channels), N). The first
+  /// convolution is applied split (per-point projections, then gathered): no (B, 2 C_in, N, k) tensor.
   torch::Tensor forward(const torch::Tensor& features, const torch::Tensor& graph);
+  /// The reference: the first convolution on edge_features(features, graph). Same result; for tests.
+  torch::Tensor forward_edge_features(const torch::Tensor& features, const torch::Tensor& graph);
   int64_t output_channels() const { return output_channels_; }
   int64_t last_channels() const { return last_channels_; }
 
