@@ -117,7 +117,7 @@ for target in "${targets[@]}"; do
   echo "fuzz: $target: ${seconds} s, ${runs:-?} runs, corpus $(find "$corpus" -type f | wc -l) files, exit $result, $found findings in $artifacts"
   if [[ $result != 0 || $found != 0 ]]; then
     status=1
-    grep -m3 -E "ERROR: |runtime error|not an InputError|SUMMARY" "$log" | sed 's/^/  /'
+    { grep -m3 -E "ERROR: |CHECK failed|runtime error|not an InputError|SUMMARY" "$log" || true; } | sed 's/^/  /'
   fi
 done
 exit $status
