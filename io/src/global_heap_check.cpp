@@ -4,15 +4,28 @@
 // found by fuzz_grasp_file and fuzz_table, docs/RELIABILITY.md). dexsynth cannot intercept the parser, so
 // it walks every collection the same way before HDF5 does and refuses a file the parser would misread.
 // The layout is the HDF5 file format specification's, "Global Heap" (version 1).
+// A string's reference into a collection (its object index) can be corrupt too, and H5HG_read then reads
+// through an index beyond its table (fuzz_grasp_file: signal 11). Those references sit in attribute
+// messages that the HDF5 API does not expose raw, so a child process reads every string first: if HDF5
+// dies or hangs there, the file is refused and the caller's process never reads it.
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <string>
+#include <thread>
+#include <vector>
+
+#include <hdf5.h>
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/io/hdf5_table.h"
@@ -68,6 +81,87 @@ std::string collection_fault(const unsigned char* file, std::uint64_t file_size,
   return {};
 }
 
+/// Reads a variable-length string attribute or dataset whole and gives the strings back to HDF5.
+herr_t read_strings_of(hid_t type, hid_t space, const std::function<herr_t(hid_t, void*)>& read) {
+  if (H5Tget_class(type) != H5T_STRING || H5Tis_variable_str(type) <= 0) return 0;
+  const hssize_t count = H5Sget_simple_extent_npoints(space);
+  if (count < 0 || count > (hssize_t{1} << 31)) return 0;  // the readers refuse such claims themselves
+  std::vector<char*> strings(static_cast<std::size_t>(std::max<hssize_t>(count, 1)), nullptr);
+  const hid_t memory = H5Tcopy(H5T_C_S1);
+  H5Tset_size(memory, H5T_VARIABLE);
+  H5Tset_cset(memory, H5Tget_cset(type));  // HDF5 converts no vlen string between character sets
+  const herr_t status = read(memory, strings.data());
+  H5Dvlen_reclaim(memory, space, H5P_DEFAULT, strings.data());
+  H5Tclose(memory);
+  return status;
+}
+
+herr_t read_attribute_strings(hid_t location, const char* name, const H5A_info_t*, void*) {
+  const hid_t attribute = H5Aopen(location, name, H5P_DEFAULT);
+  if (attribute < 0) return 0;
+  const hid_t type = H5Aget_type(attribute), space = H5Aget_space(attribute);
+  read_strings_of(type, space,
+                  [&](hid_t memory, void* buffer) { return H5Aread(attribute, memory, buffer); });
+  H5Sclose(space);
+  H5Tclose(type);
+  H5Aclose(attribute);
+  return 0;
+}
+
+herr_t read_object_strings(hid_t root, const char* name, const H5O_info_t* info, void*) {
+  const hid_t object = H5Oopen(root, name, H5P_DEFAULT);
+  if (object < 0) return 0;
+  hsize_t index = 0;
+  H5Aiterate2(object, H5_INDEX_NAME, H5_ITER_INC, &index, read_attribute_strings, nullptr);
+  if (info->type == H5O_TYPE_DATASET) {
+    const hid_t type = H5Dget_type(object), space = H5Dget_space(object);
+    read_strings_of(type, space, [&](hid_t memory, void* buffer) {
+      return H5Dread(object, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
+    });
+    H5Sclose(space);
+    H5Tclose(type);
+  }
+  H5Oclose(object);
+  return 0;
+}
+
+/// In a child process: every string of every object (what any reader could ask for). The child leaves
+/// with _exit: the parent's HDF5 files must not be flushed or closed by a copy of the library.
+[[noreturn]] void read_every_string_and_exit(const std::filesystem::path& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file >= 0) H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_INC, read_object_strings, nullptr, H5O_INFO_BASIC);
+  _exit(0);
+}
+
+/// Why the child reading `path`'s strings failed (a signal, or no end within the time limit), or empty.
+std::string probe_strings(const std::filesystem::path& path) {
+  const pid_t child = ::fork();
+  if (child < 0) return {};  // no process to spare: the heap walk above is what is checked
+  if (child == 0) read_every_string_and_exit(path);
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::seconds(60);
+  int status = 0;
+  auto pause = std::chrono::microseconds(200);
+  while (::waitpid(child, &status, WNOHANG) == 0) {
+    if (Clock::now() > deadline) {
+      ::kill(child, SIGKILL);
+      ::waitpid(child, &status, 0);
+      return "HDF5 did not finish reading its variable-length strings within 60 s";
+    }
+    std::this_thread::sleep_for(pause);
+    pause = std::min(2 * pause, std::chrono::microseconds(20000));
+  }
+  if (WIFSIGNALED(status))
+    return std::string("HDF5 crashed reading its variable-length strings (signal ") +
+           std::to_string(WTERMSIG(status)) + ", " + ::strsignal(WTERMSIG(status)) + ")";
+  // The child leaves with 0 whatever HDF5 said; anything else is a sanitizer's report of a crash.
+  if (WEXITSTATUS(status) != 0)
+    return "HDF5 crashed reading its variable-length strings (exit status " +
+           std::to_string(WEXITSTATUS(status)) + ")";
+  return {};
+}
+
 }  // namespace
 
 void check_global_heaps(const std::filesystem::path& path) {
@@ -98,7 +192,16 @@ void check_global_heaps(const std::filesystem::path& path) {
     }
   }
   ::munmap(mapped, file_size);
-  if (fault.empty()) return;
+  if (fault.empty()) {
+    const std::string crash = probe_strings(path);
+    if (crash.empty()) return;
+    std::string message(1, '\'');
+    message.append(path.string())
+        .append("': a corrupt HDF5 file: ")
+        .append(crash)
+        .append("; nothing of it was read");
+    throw InputError(message);
+  }
   std::string message(1, '\'');  // built by appends: GCC 12 warns falsely on "'" + string
   message.append(path.string()).append("': corrupt HDF5 global heap (variable-length strings) at byte ");
   message.append(std::to_string(fault_at)).append(": ").append(fault);

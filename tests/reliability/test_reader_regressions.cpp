@@ -110,6 +110,18 @@ TEST(ReaderRegressions, GlobalHeapObjectLargerThanItsCollectionIsRefusedNotCopie
   }
 }
 
+// A grasp file whose joint_names string refers to object 524295 of a collection of 15 (fuzz_grasp_file):
+// H5HG_read indexes its table with it unchecked (signal 11 in `validate`). A child process reads the
+// strings first and dies instead.
+TEST(ReaderRegressions, StringReferenceBeyondItsCollectionIsRefusedNotRead) {
+  const std::filesystem::path file = kFolder / "hdf5_bad_heap_object_index.h5";
+  for (const std::string& message :
+       {refusal([&] { read_grasp_file(file); }), refusal([&] { read_table(file); })}) {
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("HDF5 crashed reading its variable-length strings"), std::string::npos) << message;
+  }
+}
+
 // Every kept input, through the reader of its kind: refused with an InputError or read, nothing else.
 TEST(ReaderRegressions, EveryKeptInputGivesAnInputErrorOrAResult) {
   int files = 0;

@@ -86,9 +86,11 @@ struct Table {
 /// fixed) as strings. Throws InputError for a missing or unreadable file and other element types.
 Table read_table(const std::filesystem::path& path);
 
-/// Throws InputError naming the byte when a global heap collection of the HDF5 file at `path` (where its
-/// variable-length strings are) would make HDF5 1.10 loop for ever or read out of bounds: every reader of
-/// dexsynth calls it before H5Fopen. A file that cannot be opened, or is not HDF5, passes (H5Fopen says why).
+/// Throws InputError when HDF5 1.10 would loop for ever or read out of bounds on the variable-length
+/// strings of the HDF5 file at `path`: a global heap collection (where they are) that HDF5's parser would
+/// misread, named by its byte; else, when a child process that reads every string of the file dies or
+/// hangs (a corrupt reference into a collection). Every reader of dexsynth calls it before H5Fopen. A
+/// file that cannot be opened, or is not HDF5, passes (H5Fopen says why). Costs one fork per file.
 void check_global_heaps(const std::filesystem::path& path);
 
 /// Writes the table to `path` atomically: into a temporary file beside it, flushed to disk, then renamed,
