@@ -34,11 +34,12 @@ if [[ ! -f $out/build.ninja ]]; then
   # No Python module: an instrumented extension cannot load into the uninstrumented /usr/bin/python3 (the
   # sanitizer runtime must come first in the process); its C++ underneath is what the other tests cover.
   cmake -S "$root" -B "$out" -G Ninja -DCMAKE_BUILD_TYPE=None "${launcher[@]}" -DDEXSYNTH_BUILD_BENCHMARKS=OFF \
-    -DDEXSYNTH_WITH_PYTHON=OFF \
+    -DDEXSYNTH_WITH_PYTHON=OFF -DDEXSYNTH_TEST_TIMEOUT=3000 \
     -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
     -DCMAKE_EXE_LINKER_FLAGS="${flags#-O1 -g }" -DCMAKE_SHARED_LINKER_FLAGS="${flags#-O1 -g }" \
     > "$out/configure.log" 2>&1 || { tail -20 "$out/configure.log"; exit 1; }
 fi
+cmake "$out" -DDEXSYNTH_TEST_TIMEOUT=3000 > /dev/null  # trees configured before the option existed
 ninja -C "$out" "${targets[@]}"
 
 # Suppressions, each with its reason (none are needed for dexsynth's own code).

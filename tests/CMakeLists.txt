@@ -8,6 +8,9 @@ target_compile_definitions(dexsynth_test_support INTERFACE
   DEXSYNTH_DEFAULT_ASSETS="${PROJECT_SOURCE_DIR}/../shared/assets")
 target_link_libraries(dexsynth_test_support INTERFACE GTest::gtest_main dexsynth_warnings)
 
+# Seconds one test may run. Sanitizer builds run several times slower (scripts/sanitize.sh raises it).
+set(DEXSYNTH_TEST_TIMEOUT 300 CACHE STRING "Time limit of one GoogleTest test, seconds")
+
 # dexsynth_add_test(NAME SOURCES ... LIBS ...): one GoogleTest binary, each TEST its own ctest entry.
 function(dexsynth_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
@@ -15,7 +18,7 @@ function(dexsynth_add_test name)
   target_link_libraries(${name} PRIVATE dexsynth_test_support ${ARG_LIBS})
   # Listed when ctest runs (PRE_TEST), in its environment: tests over the shared assets (DEXSYNTH_ASSETS) are
   # then never lost to a build made without it.
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${DEXSYNTH_TEST_TIMEOUT})
 endfunction()
 
 add_subdirectory(geometry)
