@@ -98,6 +98,10 @@ export LSAN_OPTIONS=suppressions=$out/lsan.txt:print_suppressions=0
 # fuzz_grasp_file: tests/reliability/regressions/hdf5_huge_metadata_allocation.h5) and reports a NULL as
 # an error, which dexsynth turns into "not an HDF5 file"; ASan would abort on the request instead.
 export ASAN_OPTIONS=allocator_may_return_null=1
+# The same cache asks for up to 4 GB of address space for an entry a corrupt superblock claims (fuzz_table,
+# fuzz_dro_matrix: tests/reliability/regressions/hdf5_4gb_*.h5), then fails to read it: the normal build
+# refuses those files at a peak of 78 MB resident. So a single allocation may reach 8 GB (-malloc_limit_mb)
+# while the resident size stays capped at 3 GB (-rss_limit_mb): real growth is still a finding.
 export UBSAN_OPTIONS=print_stacktrace=1
 
 [[ $seconds -gt 0 ]] || exit 0
@@ -108,7 +112,7 @@ for target in "${targets[@]}"; do
   log=$out/$target.log
   set +e
   (cd "$out" && timeout $((seconds + 120)) "$out/fuzz/$target" -max_total_time="$seconds" -timeout=20 \
-     -rss_limit_mb=3000 -max_len=65536 -print_final_stats=1 -artifact_prefix="$artifacts" \
+     -rss_limit_mb=3000 -malloc_limit_mb=8192 -max_len=65536 -print_final_stats=1 -artifact_prefix="$artifacts" \
      "$corpus" "$seeds/$(seed_dir "$target")") > "$log" 2>&1
   result=$?
   set -e

@@ -42,17 +42,38 @@ std::uint64_t decode(const unsigned char* p, int bytes) {
 
 std::uint64_t align8(std::uint64_t n) { return (n + 7) & ~std::uint64_t{7}; }
 
-/// The superblock's "size of lengths" (2, 4 or 8 bytes), searched where HDF5 searches: offset 0, then
-/// 512, 1024, 2048, ... (a user block before it). 0 when no superblock is found.
-int size_of_lengths(const unsigned char* file, std::uint64_t size) {
+/// What the superblock says (the first one, searched where HDF5 searches: offset 0, then 512, 1024, ...).
+struct Superblock {
+  int lengths = 0;  ///< size of lengths (2, 4 or 8 bytes); 0 when no superblock was found
+  std::string fault;
+};
+
+Superblock read_superblock(const unsigned char* file, std::uint64_t size) {
   static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  Superblock superblock;
   for (std::uint64_t at = 0; at + 16 <= size; at = at == 0 ? 512 : at * 2) {
     if (std::memcmp(file + at, kSignature, 8) != 0) continue;
     const int version = file[at + 8];
+    const int offsets = version <= 1 ? file[at + 13] : file[at + 9];
     const int lengths = version <= 1 ? file[at + 14] : file[at + 10];
-    return lengths == 2 || lengths == 4 || lengths == 8 ? lengths : 0;
+    if (lengths != 2 && lengths != 4 && lengths != 8) return superblock;
+    superblock.lengths = lengths;
+    // Versions 0 and 1 may name a driver information block, whose size HDF5 allocates and reads (past the
+    // end of the file it reads zeros): a claimed 4 GB made `refine` resident at 4 GB for a 126-byte file.
+    const std::uint64_t addresses = at + (version == 0 ? 24 : 28);
+    if (version <= 1 && (offsets == 4 || offsets == 8) && addresses + 4 * offsets <= size) {
+      const std::uint64_t base = decode(file + addresses, offsets);
+      const std::uint64_t driver = decode(file + addresses + 3 * offsets, offsets);
+      const bool defined = driver != (offsets == 8 ? ~std::uint64_t{0} : std::uint64_t{0xffffffff});
+      if (defined) {
+        const std::uint64_t block = base + driver;
+        if (block > size || size - block < 16 || decode(file + block + 4, 4) > size - block - 16)
+          superblock.fault = "the superblock's driver information block runs past the end of the file";
+      }
+    }
+    return superblock;
   }
-  return 0;
+  return superblock;
 }
 
 /// Why HDF5's parser would misread the collection starting at `begin`, or empty when it would not.
@@ -177,17 +198,19 @@ void check_global_heaps(const std::filesystem::path& path) {
   ::close(fd);
   if (mapped == MAP_FAILED) return;
   const auto* file = static_cast<const unsigned char*>(mapped);
-  std::string fault;
-  std::uint64_t fault_at = 0;
-  if (const int lengths = size_of_lengths(file, file_size); lengths > 0) {
+  std::string fault = read_superblock(file, file_size).fault;
+  if (!fault.empty()) fault = "corrupt HDF5 superblock: " + fault;
+  if (const int lengths = read_superblock(file, file_size).lengths; lengths > 0 && fault.empty()) {
     // Every place HDF5 could load a collection from: its signature and version 1 ("GCOL" 0x01).
     static const unsigned char kCollection[5] = {'G', 'C', 'O', 'L', 1};
     const unsigned char* end = file + file_size;
     for (const unsigned char* p = file; fault.empty();) {
       p = static_cast<const unsigned char*>(memmem(p, end - p, kCollection, sizeof kCollection));
       if (p == nullptr) break;
-      fault_at = static_cast<std::uint64_t>(p - file);
-      fault = collection_fault(file, file_size, fault_at, lengths);
+      const auto at = static_cast<std::uint64_t>(p - file);
+      if (std::string why = collection_fault(file, file_size, at, lengths); !why.empty())
+        fault =
+            "corrupt HDF5 global heap (variable-length strings) at byte " + std::to_string(at) + ": " + why;
       ++p;
     }
   }
@@ -195,16 +218,10 @@ void check_global_heaps(const std::filesystem::path& path) {
   if (fault.empty()) {
     const std::string crash = probe_strings(path);
     if (crash.empty()) return;
-    std::string message(1, '\'');
-    message.append(path.string())
-        .append("': a corrupt HDF5 file: ")
-        .append(crash)
-        .append("; nothing of it was read");
-    throw InputError(message);
+    fault = "a corrupt HDF5 file: " + crash;
   }
   std::string message(1, '\'');  // built by appends: GCC 12 warns falsely on "'" + string
-  message.append(path.string()).append("': corrupt HDF5 global heap (variable-length strings) at byte ");
-  message.append(std::to_string(fault_at)).append(": ").append(fault);
+  message.append(path.string()).append("': ").append(fault);
   throw InputError(message);
 }
 

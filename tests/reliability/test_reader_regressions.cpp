@@ -122,6 +122,16 @@ TEST(ReaderRegressions, StringReferenceBeyondItsCollectionIsRefusedNotRead) {
   }
 }
 
+// A 126-byte file whose superblock names a driver information block of 4 GB (fuzz_dro_matrix): HDF5
+// allocated and read it (zeros past the end of the file), 4.3 GB resident for one `refine`.
+TEST(ReaderRegressions, SuperblockClaimingAHugeDriverBlockIsRefusedBeforeHdf5) {
+  const std::filesystem::path file = kFolder / "hdf5_4gb_superblock_entry.h5";
+  const std::string message = refusal([&] { read_table(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("driver information block runs past the end of the file"), std::string::npos)
+      << message;
+}
+
 // Every kept input, through the reader of its kind: refused with an InputError or read, nothing else.
 TEST(ReaderRegressions, EveryKeptInputGivesAnInputErrorOrAResult) {
   int files = 0;
