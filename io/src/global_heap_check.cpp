@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <cstring>
 #include <functional>
@@ -149,6 +150,9 @@ herr_t read_object_strings(hid_t root, const char* name, const H5O_info_t* info,
 /// In a child process: every string of every object (what any reader could ask for). The child leaves
 /// with _exit: the parent's HDF5 files must not be flushed or closed by a copy of the library.
 [[noreturn]] void read_every_string_and_exit(const std::filesystem::path& path) {
+  // Die of the signal itself: the parent's handlers (a crash reporter, a sanitizer, libFuzzer writing a
+  // crash input) are for the parent's crashes, and this one is expected.
+  for (int signal_number : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(signal_number, SIG_DFL);
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file >= 0) H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_INC, read_object_strings, nullptr, H5O_INFO_BASIC);
