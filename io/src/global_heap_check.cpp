@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdint>
@@ -168,15 +169,17 @@ std::string probe_strings(const std::filesystem::path& path) {
   const auto deadline = Clock::now() + std::chrono::seconds(60);
   int status = 0;
   auto pause = std::chrono::microseconds(200);
-  while (::waitpid(child, &status, WNOHANG) == 0) {
+  pid_t waited = 0;
+  while ((waited = ::waitpid(child, &status, WNOHANG)) == 0 || (waited < 0 && errno == EINTR)) {
     if (Clock::now() > deadline) {
       ::kill(child, SIGKILL);
       ::waitpid(child, &status, 0);
       return "HDF5 did not finish reading its variable-length strings within 60 s";
     }
     std::this_thread::sleep_for(pause);
-    pause = std::min(2 * pause, std::chrono::microseconds(20000));
+    pause = std::min(2 * pause, std::chrono::microseconds(1000));
   }
+  if (waited < 0) return {};  // not our child to wait for (SIGCHLD ignored by the caller): nothing known
   if (WIFSIGNALED(status))
     return std::string("HDF5 crashed reading its variable-length strings (signal ") +
            std::to_string(WTERMSIG(status)) + ", " + ::strsignal(WTERMSIG(status)) + ")";
@@ -202,9 +205,9 @@ void check_global_heaps(const std::filesystem::path& path) {
   ::close(fd);
   if (mapped == MAP_FAILED) return;
   const auto* file = static_cast<const unsigned char*>(mapped);
-  std::string fault = read_superblock(file, file_size).fault;
-  if (!fault.empty()) fault = "corrupt HDF5 superblock: " + fault;
-  if (const int lengths = read_superblock(file, file_size).lengths; lengths > 0 && fault.empty()) {
+  const Superblock superblock = read_superblock(file, file_size);
+  std::string fault = superblock.fault.empty() ? "" : "corrupt HDF5 superblock: " + superblock.fault;
+  if (const int lengths = superblock.lengths; lengths > 0 && fault.empty()) {
     // Every place HDF5 could load a collection from: its signature and version 1 ("GCOL" 0x01).
     static const unsigned char kCollection[5] = {'G', 'C', 'O', 'L', 1};
     const unsigned char* end = file + file_size;
