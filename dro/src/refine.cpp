@@ -3,11 +3,10 @@
 #include <cmath>
 #include <memory>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/core/parallel.h"
 #include "dexsynth/dro/refine.h"
 #include "dexsynth/energies/grasp_energy.h"
 #include "dexsynth/energies/hand_collision.h"
@@ -253,12 +252,10 @@ RefineResult refine_batch(const HandModel& hand, const SynthesisObject& object,
   tbb::task_arena arena(options.synthesis.threads > 0 ? options.synthesis.threads
                                                       : tbb::task_arena::automatic);
   arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, inputs.size(), 1), [&](const tbb::blocked_range<size_t>& range) {
-          for (size_t i = range.begin(); i != range.end(); ++i)
-            result.grasps[i] = refiner.run(inputs[i], refiner.recover(inputs[i]), refiner.palm_constraint(),
-                                           refiner.table_constraint());
-        });
+    parallel_for_each_index(size_t{0}, inputs.size(), [&](size_t i) {
+      result.grasps[i] = refiner.run(inputs[i], refiner.recover(inputs[i]), refiner.palm_constraint(),
+                                     refiner.table_constraint());
+    });
   });
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   return result;

@@ -1,13 +1,12 @@
 #include <chrono>
 #include <cmath>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
+#include "dexsynth/core/parallel.h"
 #include "dexsynth/dro/refine.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
 #include "dro_internal.h"
@@ -76,22 +75,20 @@ TabletopResult tabletop(const HandModel& hand, const SynthesisObject& object,
     // exploration and polish), grasp i seeded by (seed, i).
     std::vector<std::string> names;
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& range) {
-        for (int i = range.begin(); i != range.end(); ++i) {
-          SynthesisOptions one = synthesis;
-          one.num_grasps = 1;
-          one.first_index = static_cast<std::uint64_t>(i);
-          one.threads = 1;
-          one.palm = palm_at(i);
-          one.table = table;
-          one.initial_q_full.clear();
-          const SynthesisResult made = synthesize(hand, object, one);
-          RefinedGrasp& refined = result.candidates.grasps[i];
-          refined.grasp = made.grasps[0];
-          refined.start_energy = made.grasps[0].explore_energy;
-          refined.ranking_energy = made.grasps[0].energy;
-          if (i == 0) names = made.term_names;
-        }
+      parallel_for_each_index(0, n, [&](int i) {
+        SynthesisOptions one = synthesis;
+        one.num_grasps = 1;
+        one.first_index = static_cast<std::uint64_t>(i);
+        one.threads = 1;
+        one.palm = palm_at(i);
+        one.table = table;
+        one.initial_q_full.clear();
+        const SynthesisResult made = synthesize(hand, object, one);
+        RefinedGrasp& refined = result.candidates.grasps[i];
+        refined.grasp = made.grasps[0];
+        refined.start_energy = made.grasps[0].explore_energy;
+        refined.ranking_energy = made.grasps[0].energy;
+        if (i == 0) names = made.term_names;
       });
     });
     result.candidates.term_names = names;
@@ -112,18 +109,14 @@ TabletopResult tabletop(const HandModel& hand, const SynthesisObject& object,
       approach_W = data.X_WL[refiner.palm.link].linear() * refiner.palm.approach_P;
     }
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& range) {
-        for (int i = range.begin(); i != range.end(); ++i) {
-          if (inputs.size() == 1) {
-            const Eigen::Matrix3d R =
-                Eigen::Quaterniond::FromTwoVectors(approach_W, result.palm_directions_W[i])
-                    .toRotationMatrix();
-            const Eigen::VectorXd start = turned(hand, shared_q, R, object.field.centre_of_mass());
-            result.candidates.grasps[i] = refiner.run(inputs[0], shared, palm_at(i), table, &start);
-          } else {
-            result.candidates.grasps[i] =
-                refiner.run(inputs[i], refiner.recover(inputs[i]), palm_at(i), table);
-          }
+      parallel_for_each_index(0, n, [&](int i) {
+        if (inputs.size() == 1) {
+          const Eigen::Matrix3d R =
+              Eigen::Quaterniond::FromTwoVectors(approach_W, result.palm_directions_W[i]).toRotationMatrix();
+          const Eigen::VectorXd start = turned(hand, shared_q, R, object.field.centre_of_mass());
+          result.candidates.grasps[i] = refiner.run(inputs[0], shared, palm_at(i), table, &start);
+        } else {
+          result.candidates.grasps[i] = refiner.run(inputs[i], refiner.recover(inputs[i]), palm_at(i), table);
         }
       });
     });

@@ -6,11 +6,9 @@
 #include <fstream>
 #include <sstream>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
+#include "dexsynth/core/parallel.h"
 
 namespace dexsynth {
 namespace {
@@ -75,20 +73,17 @@ DistanceGrid DistanceGrid::build(const Eigen::Vector3d& lower, const Eigen::Vect
   grid.finish_layout();
   grid.data_.resize(4 * static_cast<std::size_t>(nodes));
   const int nx = grid.size_.x(), ny = grid.size_.y();
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, grid.size_.z() * ny), [&](const tbb::blocked_range<int>& rows) {
-        for (int row = rows.begin(); row < rows.end(); ++row) {
-          const int j = row % ny, k = row / ny;
-          for (int i = 0; i < nx; ++i) {
-            const Eigen::Vector3d p = grid.origin_ + options.cell_size * Eigen::Vector3d(i, j, k);
-            Eigen::Vector3d gradient;
-            const double d = exact(p, gradient);
-            float* node = &grid.data_[4 * grid.index(i, j, k)];
-            node[0] = static_cast<float>(d);
-            for (int a = 0; a < 3; ++a) node[1 + a] = static_cast<float>(gradient[a]);
-          }
-        }
-      });
+  parallel_for_each_index(0, grid.size_.z() * ny, [&](int row) {
+    const int j = row % ny, k = row / ny;
+    for (int i = 0; i < nx; ++i) {
+      const Eigen::Vector3d p = grid.origin_ + options.cell_size * Eigen::Vector3d(i, j, k);
+      Eigen::Vector3d gradient;
+      const double d = exact(p, gradient);
+      float* node = &grid.data_[4 * grid.index(i, j, k)];
+      node[0] = static_cast<float>(d);
+      for (int a = 0; a < 3; ++a) node[1 + a] = static_cast<float>(gradient[a]);
+    }
+  });
   return grid;
 }
 

@@ -9,13 +9,12 @@
 #include <regex>
 #include <unordered_map>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <Eigen/Geometry>
 
 #include "cgal_backend.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
+#include "dexsynth/core/parallel.h"
 #include "dexsynth/geometry/winding_number.h"
 
 namespace dexsynth {
@@ -357,7 +356,7 @@ double ObjectModel::signed_distance(const Eigen::Vector3d& p_OQ, Eigen::Vector3d
 void ObjectModel::signed_distances(const Points3& p_OQ, Eigen::VectorXd& distance, Points3* gradient) const {
   distance.resize(p_OQ.rows());
   if (gradient) gradient->resize(p_OQ.rows(), 3);
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, p_OQ.rows()), [&](const auto& range) {
+  parallel_for_chunks(Eigen::Index(0), Eigen::Index(p_OQ.rows()), [&](const auto& range) {
     for (Eigen::Index i = range.begin(); i < range.end(); ++i) {
       const DistanceQuery result = query(p_OQ.row(i).transpose());
       distance[i] = result.distance;

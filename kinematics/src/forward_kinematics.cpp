@@ -2,10 +2,8 @@
 
 #include <cmath>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include "dexsynth/core/error.h"
+#include "dexsynth/core/parallel.h"
 
 namespace dexsynth {
 
@@ -158,7 +156,7 @@ std::vector<HandData> forward_kinematics_batch(const HandModel& model, const Eig
                                                        "' expects " + std::to_string(model.num_full()) +
                                                        " columns, got " + std::to_string(Q_full.cols()));
   std::vector<HandData> batch(Q_full.rows(), HandData(model));
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, Q_full.rows()), [&](const auto& range) {
+  parallel_for_chunks(Eigen::Index(0), Eigen::Index(Q_full.rows()), [&](const auto& range) {
     for (Eigen::Index i = range.begin(); i != range.end(); ++i)
       forward_kinematics(model, batch[i], Q_full.row(i).transpose());
   });
@@ -171,7 +169,7 @@ Points3 posed_point_cloud_batch(const HandModel& model, const Eigen::MatrixXd& Q
                                                        " columns, got " + std::to_string(Q_full.cols()));
   const int n = model.point_cloud().size();
   Points3 p_W(Q_full.rows() * n, 3);
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, Q_full.rows()), [&](const auto& range) {
+  parallel_for_chunks(Eigen::Index(0), Eigen::Index(Q_full.rows()), [&](const auto& range) {
     HandData data(model);
     for (Eigen::Index i = range.begin(); i != range.end(); ++i) {
       forward_kinematics(model, data, Q_full.row(i).transpose());

@@ -4,9 +4,8 @@
 // terms, palm and table; tests/python/test_energies.py checks the total against the energy that
 // `synthesize` reports for its grasps.
 
-#include <tbb/parallel_for.h>
-
 #include "common.h"
+#include "dexsynth/core/parallel.h"
 #include "dexsynth/energies/grasp_energy.h"
 #include "dexsynth/solver/synthesis.h"
 
@@ -64,7 +63,7 @@ void register_energies(py::module_& m) {
           const int num_terms = energy.num_terms();
           values.resize(n, num_terms);
           gradients.assign(num_terms, Eigen::MatrixXd(n, dof));
-          tbb::parallel_for(Eigen::Index(0), n, [&](Eigen::Index i) {
+          parallel_for_each_index(Eigen::Index(0), n, [&](Eigen::Index i) {
             HandData data(hand);
             const Eigen::VectorXd q_full = Q_full.row(i).transpose();
             const Eigen::VectorXd q_ind = hand.independent_from_full(q_full);

@@ -1,9 +1,8 @@
 // dexsynth.Object: an object loaded as synthesis reads it (load_synthesis_target): the ObjectModel, its
 // distance field and the surface samples; signed distances, samples, partial views, mass properties.
 
-#include <tbb/parallel_for.h>
-
 #include "common.h"
+#include "dexsynth/core/parallel.h"
 #include "dexsynth/core/random.h"
 
 namespace dexsynth::python {
@@ -39,14 +38,19 @@ void register_object(py::module_& m) {
   object.def_property_readonly("source", [](const PyObject& self) { return self.source; })
       .def_property_readonly("seed", [](const PyObject& self) { return self.seed; })
       .def_property_readonly("name", [](const PyObject& self) { return self.target.model->name(); })
-      .def_property_readonly("distance_mode",
-                             [](const PyObject& self) { return std::string(to_string(self.target.field->mode())); })
-      .def_property_readonly("min_corner", [](const PyObject& self) { return self.target.model->min_corner(); })
-      .def_property_readonly("max_corner", [](const PyObject& self) { return self.target.model->max_corner(); })
-      .def_property_readonly("sign_rule",
-                             [](const PyObject& self) { return std::string(to_string(self.target.model->sign_rule())); })
-      .def_property_readonly("num_convex_pieces",
-                             [](const PyObject& self) { return self.target.model->convex_pieces().pieces.size(); })
+      .def_property_readonly(
+          "distance_mode",
+          [](const PyObject& self) { return std::string(to_string(self.target.field->mode())); })
+      .def_property_readonly("min_corner",
+                             [](const PyObject& self) { return self.target.model->min_corner(); })
+      .def_property_readonly("max_corner",
+                             [](const PyObject& self) { return self.target.model->max_corner(); })
+      .def_property_readonly(
+          "sign_rule",
+          [](const PyObject& self) { return std::string(to_string(self.target.model->sign_rule())); })
+      .def_property_readonly(
+          "num_convex_pieces",
+          [](const PyObject& self) { return self.target.model->convex_pieces().pieces.size(); })
       .def_property_readonly(
           "vertices", [](const PyObject& self) { return self.target.model->mesh().vertices; },
           "The cleaned mesh's vertices (V x 3).")
@@ -72,7 +76,7 @@ void register_object(py::module_& m) {
                 self.target.model->signed_distances(p, distance, &normal);
               } else {
                 const ObjectField& field = *self.target.field;
-                tbb::parallel_for(Eigen::Index(0), p.rows(), [&](Eigen::Index i) {
+                parallel_for_each_index(Eigen::Index(0), p.rows(), [&](Eigen::Index i) {
                   Eigen::Vector3d gradient;
                   distance[i] = field.signed_distance(p.row(i).transpose(), &gradient, nullptr);
                   normal.row(i) = gradient.transpose();
@@ -93,7 +97,8 @@ void register_object(py::module_& m) {
             const SurfaceSamples samples = self.target.model->sample_surface(count, random);
             return py::make_tuple(samples.points, samples.normals);
           },
-          py::arg("count"), py::arg("seed") = 0, "(points (count, 3), normals (count, 3)) uniform over the area.")
+          py::arg("count"), py::arg("seed") = 0,
+          "(points (count, 3), normals (count, 3)) uniform over the area.")
       .def(
           "partial_view",
           [](const PyObject& self, int count, std::uint64_t seed) {
@@ -110,11 +115,14 @@ void register_object(py::module_& m) {
       .def_property_readonly(
           "mass_properties", [](const PyObject& self) { return self.target.model->mass_properties(); },
           "From the mesh when closed, else from the convex pieces (mass_source).")
-      .def_property_readonly("mass_source",
-                             [](const PyObject& self) { return std::string(to_string(self.target.model->mass_source())); })
-      .def_property_readonly("centre_of_mass", [](const PyObject& self) { return self.target.field->centre_of_mass(); },
-                             "The force-closure torque reference.")
-      .def_property_readonly("length_scale", [](const PyObject& self) { return self.target.field->length_scale(); })
+      .def_property_readonly(
+          "mass_source",
+          [](const PyObject& self) { return std::string(to_string(self.target.model->mass_source())); })
+      .def_property_readonly(
+          "centre_of_mass", [](const PyObject& self) { return self.target.field->centre_of_mass(); },
+          "The force-closure torque reference.")
+      .def_property_readonly("length_scale",
+                             [](const PyObject& self) { return self.target.field->length_scale(); })
       .def("__repr__", [](const PyObject& self) {
         return "<dexsynth.Object '" + self.target.model->name() + "' from '" + self.source + "'>";
       });

@@ -7,13 +7,12 @@
 #include <stdexcept>
 
 #include <mujoco/mujoco.h>
-#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/core/parallel.h"
 
 namespace dexsynth {
 namespace {
@@ -436,7 +435,7 @@ std::vector<GraspResult> validate_batch(const SimScene& scene, const Eigen::Matr
   std::vector<GraspResult> results(Q_full.rows());
   tbb::enumerable_thread_specific<std::unique_ptr<SimData>> workspaces;
   auto body = [&] {
-    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, Q_full.rows(), 1), [&](const auto& range) {
+    parallel_for_chunks(Eigen::Index(0), Eigen::Index(Q_full.rows()), [&](const auto& range) {
       std::unique_ptr<SimData>& data = workspaces.local();
       if (!data) data = std::make_unique<SimData>(scene);
       for (Eigen::Index i = range.begin(); i != range.end(); ++i)

@@ -8,12 +8,11 @@
 #include <memory>
 #include <mutex>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/core/parallel.h"
 #include "dexsynth/energies/hand_collision.h"
 
 namespace dexsynth {
@@ -314,12 +313,7 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   };
 
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, options.num_grasps, 1),
-                      [&](const tbb::blocked_range<int>& range) {
-                        for (int i = range.begin(); i != range.end(); ++i) make_grasp(i);
-                      });
-  });
+  arena.execute([&] { parallel_for_each_index(0, options.num_grasps, make_grasp); });
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   return result;
 }
