@@ -19,8 +19,11 @@ cmp "$work/t1/grasps.h5" "$work/t2/grasps.h5" || fail "1 thread and 2 threads di
 wait
 cmp "$work/t1/grasps.h5" "$work/s/grasps.h5" || fail "2 shards and 1 process differ"
 if [[ "$with_mpi" == ON || "$with_mpi" == 1 || "$with_mpi" == TRUE ]]; then
+  # Under ASan (scripts/sanitize.sh) the ranks' leak check is off: Open MPI's components leak at exit and
+  # are unloaded before the check, so their frames read <unknown module> and no suppression can name them
+  # (docs/RELIABILITY.md). Only these ranks go unchecked: the one-process and shard runs above check the same code.
   OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_plm=isolated OMPI_MCA_btl=self,vader \
-    mpirun --oversubscribe -np 2 "$dexsynth" dataset build "${common[@]}" --threads 1 --out "$work/mpi" > /dev/null
+    ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 mpirun --oversubscribe -np 2 "$dexsynth" dataset build "${common[@]}" --threads 1 --out "$work/mpi" > /dev/null
   cmp "$work/t1/grasps.h5" "$work/mpi/grasps.h5" || fail "mpirun -np 2 and 1 process differ"
   echo "test_pipeline: mpirun -np 2 gives the same bytes"
 elif [[ "${CI:-}" == true ]]; then
