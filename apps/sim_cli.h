@@ -17,6 +17,7 @@ struct ProtocolArgs {
   std::string protocol = "paper";
   double density = NAN, mass = NAN;  ///< NaN: not given
   std::vector<std::string> overrides;
+  bool ignore_closing_poses = false;
 };
 
 /// Registers --protocol, --density, --mass, --override and a footer listing every preset's constants.

@@ -8,8 +8,8 @@
 
 #include <tbb/info.h>
 
-#include "commands.h"
 #include "cli_parsing.h"
+#include "commands.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/random.h"
 #include "dexsynth/io/grasp_file.h"
@@ -53,6 +53,9 @@ void add_protocol_options(CLI::App* command, ProtocolArgs& args) {
       "--override", args.overrides,
       "Per-hand controller override JOINT=+1|-1|0 (increasing closes, decreasing closes, hold); "
       "repeatable; optional, the closing directions are derived from the kinematics");
+  command->add_flag("--ignore-closing-poses", args.ignore_closing_poses,
+                    "Close from the controller's fractions of each joint's range even where a grasp has its "
+                    "own pre-grasp and squeeze (q_pregrasp, q_squeeze; strict uses them by default)");
   command->footer("Protocols (every constant is also written to the output's `protocol` attribute):\n  " +
                   Protocol::paper().describe() + "\n  " + Protocol::strict().describe() + "\n");
 }
@@ -70,6 +73,7 @@ Protocol make_protocol(const ProtocolArgs& args) {
                   "--mass: " + std::to_string(args.mass) + " must be a positive number (kg)");
     protocol.object_mass = args.mass;
   }
+  if (args.ignore_closing_poses) protocol.grasp_closing_poses = false;
   as_usage([&] { protocol.validate(); });
   return protocol;
 }
@@ -127,7 +131,8 @@ void add_sim_commands(CLI::App& app) {
   validate->callback([v] {
     apply_fast_paths_flag(v->no_fast_paths);
     // The command line first (status 2), then the files (status 1).
-    require_usage(v->threads >= 0, "--threads: " + std::to_string(v->threads) + " must be >= 0 (0: all cores)");
+    require_usage(v->threads >= 0,
+                  "--threads: " + std::to_string(v->threads) + " must be >= 0 (0: all cores)");
     const Protocol protocol = make_protocol(v->common.protocol);
     ValidateOptions options = make_validate_options(v->common.protocol);
     require_writable_output(v->out, "--out");
@@ -144,7 +149,8 @@ void add_sim_commands(CLI::App& app) {
       file << scene.mjcf();
     }
     const auto start = std::chrono::steady_clock::now();
-    const std::vector<GraspResult> results = validate_batch(scene, grasps.q, options, v->threads);
+    const std::vector<GraspResult> results =
+        validate_batch(scene, grasps.q, options, v->threads, grasps.q_pregrasp, grasps.q_squeeze);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (grasps.hand.empty()) grasps.hand = hand.name();
     write_validation_results(v->out, grasps, results, scene, DEXSYNTH_VERSION);
@@ -182,7 +188,8 @@ void add_sim_commands(CLI::App& app) {
   add_fast_paths_flag(render, r->no_fast_paths);
   render->callback([r] {
     apply_fast_paths_flag(r->no_fast_paths);
-    require_usage(r->size >= 16 && r->size <= 8192, "--size: " + std::to_string(r->size) + " must be within [16, 8192]");
+    require_usage(r->size >= 16 && r->size <= 8192,
+                  "--size: " + std::to_string(r->size) + " must be within [16, 8192]");
     const Protocol protocol = make_protocol(r->common.protocol);
     require_writable_output(r->out, "--out");
     const HandModel hand = HandModel::from_urdf(r->common.hand);

@@ -118,6 +118,17 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
   command->add_flag("--link-penetration,!--no-link-penetration", args.link_penetration,
                     "Penalise self-penetration and object points inside the hand (convex hulls of the links' "
                     "collision geometry; on by default, --no-link-penetration for the earlier behaviour)");
+  command
+      ->add_option("--pregrasp-distance", args.pregrasp_distance,
+                   "Each grasp's pre-grasp: every contact this far off the surface along the normal, in m, "
+                   "stored with the grasp (q_pregrasp); the strict test closes from it. 0: no closing poses "
+                   "(strict then closes from a fraction of each joint's range, as before)")
+      ->capture_default_str();
+  command
+      ->add_option("--squeeze-distance", args.squeeze_distance,
+                   "Each grasp's squeeze (q_squeeze): every contact aimed this far inside, in m; the strict "
+                   "test's grip after closing")
+      ->capture_default_str();
 }
 
 SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const SynthesisOptions& defaults) {
@@ -140,6 +151,12 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
   }
   if (args.explore_steps >= 0) options.explorer.steps = args.explore_steps;
   options.link_penetration = args.link_penetration;
+  for (const auto& [value, name] : {std::pair{args.pregrasp_distance, "--pregrasp-distance"},
+                                    std::pair{args.squeeze_distance, "--squeeze-distance"}})
+    require_usage(std::isfinite(value) && value >= 0 && value <= 0.05,
+                  std::string(name) + ": " + std::to_string(value) + " must be within [0, 0.05] m");
+  options.closing_poses.pregrasp_distance = args.pregrasp_distance;
+  options.closing_poses.squeeze_distance = args.squeeze_distance;
   if (args.solver == "ipopt") {
     options.solver = RefinementSolver::kIpopt;
   } else if (args.solver == "explore-only") {

@@ -18,6 +18,8 @@ struct SynthesisArgs {
   int threads = 0, explore_steps = -1, candidates = 24;
   double palm_cone = 30.0, table_height = NAN;
   bool link_penetration = true;
+  double pregrasp_distance = ClosingPoseOptions{}.pregrasp_distance;
+  double squeeze_distance = ClosingPoseOptions{}.squeeze_distance;
   std::vector<std::string> ipopt_options, nlopt_options, weights;
 };
 

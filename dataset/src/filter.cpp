@@ -158,6 +158,12 @@ FilterReport filter_dataset(const fs::path& input, const fs::path& output, const
   require_input(Q.cols() == hand.num_full(), "--in '" + input.string() + "': q has " +
                                                  std::to_string(Q.cols()) + " columns, hand '" + hand.name() +
                                                  "' has " + std::to_string(hand.num_full()) + " joints");
+  // Each grasp's own pre-grasp and squeeze, where synthesis stored them (the strict test closes along them).
+  Eigen::MatrixXd Q_pregrasp, Q_squeeze;
+  if (in.table.arrays.count("q_pregrasp") && in.table.arrays.count("q_squeeze")) {
+    Q_pregrasp = in.table.at("q_pregrasp").matrix();
+    Q_squeeze = in.table.at("q_squeeze").matrix();
+  }
 
   FilterReport report;
   long owned = 0, done = 0, global = 0;
@@ -200,10 +206,20 @@ FilterReport filter_dataset(const fs::path& input, const fs::path& output, const
       const std::vector<Eigen::Index> rows(
           first, first + std::min<long>(options.part_size, in.rows_of_object[o].end() - first));
       Eigen::MatrixXd Q_part(static_cast<Eigen::Index>(rows.size()), Q.cols());
-      for (size_t i = 0; i < rows.size(); ++i) Q_part.row(static_cast<Eigen::Index>(i)) = Q.row(rows[i]);
+      Eigen::MatrixXd pregrasp_part(Q_pregrasp.size() ? Q_part.rows() : 0, Q.cols()),
+          squeeze_part = pregrasp_part;
+      for (size_t i = 0; i < rows.size(); ++i) {
+        const auto row = static_cast<Eigen::Index>(i);
+        Q_part.row(row) = Q.row(rows[i]);
+        if (Q_pregrasp.size()) {
+          pregrasp_part.row(row) = Q_pregrasp.row(rows[i]);
+          squeeze_part.row(row) = Q_squeeze.row(rows[i]);
+        }
+      }
       std::vector<GraspResult> results;
       if (scene) {
-        results = validate_batch(*scene, Q_part, options.validate, options.threads);
+        results =
+            validate_batch(*scene, Q_part, options.validate, options.threads, pregrasp_part, squeeze_part);
       } else {
         for (Eigen::Index i = 0; i < Q_part.rows(); ++i)
           results.push_back(unloadable(hand, options.protocol, Q_part.row(i).transpose(), load_error));

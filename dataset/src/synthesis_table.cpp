@@ -1,5 +1,8 @@
 #include "dexsynth/dataset/synthesis_table.h"
 
+#include <algorithm>
+#include <limits>
+
 #include <nlohmann/json.hpp>
 
 #include "dexsynth/core/error.h"
@@ -12,6 +15,13 @@ Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
   const int num_terms = static_cast<int>(result.term_names.size());
   Eigen::MatrixXd q(n, hand.num_full()), terms(n, num_terms);
   Eigen::MatrixXi contacts(n, n > 0 ? static_cast<int>(result.grasps[0].contacts.size()) : 0);
+  // Pre-grasp and squeeze when synthesis made them (NaN rows for a grasp that has none).
+  const bool with_poses =
+      std::any_of(result.grasps.begin(), result.grasps.end(),
+                  [](const SynthesizedGrasp& grasp) { return grasp.q_pregrasp.size() > 0; });
+  Eigen::MatrixXd q_pregrasp = Eigen::MatrixXd::Constant(with_poses ? n : 0, hand.num_full(),
+                                                         std::numeric_limits<double>::quiet_NaN());
+  Eigen::MatrixXd q_squeeze = q_pregrasp;
   // No solve times: they differ run to run, and the same seed must give the same bytes.
   std::vector<double> energy, explore_energy, contact_distance, penetration, initial_energy, final_energy;
   std::vector<std::int32_t> iterations, converged;
@@ -20,6 +30,10 @@ Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
   for (int i = 0; i < n; ++i) {
     const SynthesizedGrasp& grasp = result.grasps[i];
     q.row(i) = grasp.q_full.transpose();
+    if (with_poses && grasp.q_pregrasp.size() == hand.num_full()) {
+      q_pregrasp.row(i) = grasp.q_pregrasp.transpose();
+      q_squeeze.row(i) = grasp.q_squeeze.transpose();
+    }
     for (int t = 0; t < num_terms; ++t) terms(i, t) = grasp.terms[t];
     for (size_t f = 0; f < grasp.contacts.size(); ++f) contacts(i, static_cast<int>(f)) = grasp.contacts[f];
     seeds.push_back(grasp.seed);
@@ -35,6 +49,10 @@ Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
   }
   Table table;
   table.arrays["q"] = Array::from(q);
+  if (with_poses) {
+    table.arrays["q_pregrasp"] = Array::from(q_pregrasp);
+    table.arrays["q_squeeze"] = Array::from(q_squeeze);
+  }
   table.arrays["seed"] = Array::from(std::move(seeds));
   table.arrays["energy"] = Array::from(std::move(energy));
   Array& terms_array = table.arrays["energy_terms"] = Array::from(terms);

@@ -225,6 +225,7 @@ RefinedGrasp Refiner::run(const RefineInput& input, const Recovery& recovery,
   grasp.summary.final_energy = current.value;
   grasp.summary.q = q;
   measure_contact_gap_and_penetration(hand, object.field, contacts, data, grasp);
+  add_closing_poses(hand, object.field, contacts, options.synthesis.closing_poses, grasp);
   return out;
 }
 

@@ -85,6 +85,39 @@ std::string read_string_attribute(const std::filesystem::path& path, const std::
   return values->front();
 }
 
+namespace {
+
+void read_closing_poses(const std::filesystem::path& path, GraspSet& grasps) {
+  const std::string where = "grasp file '" + path.string() + "': ";
+  bool has_pregrasp = false, has_squeeze = false;
+  {
+    Handle file = open_file(path);
+    has_pregrasp = H5Lexists(file, "q_pregrasp", H5P_DEFAULT) > 0;
+    has_squeeze = H5Lexists(file, "q_squeeze", H5P_DEFAULT) > 0;
+  }
+  require_input(has_pregrasp == has_squeeze, where + "has '" + (has_pregrasp ? "q_pregrasp" : "q_squeeze") +
+                                                 "' without '" + (has_pregrasp ? "q_squeeze" : "q_pregrasp") +
+                                                 "' (a grasp's closing poses come in pairs)");
+  if (!has_pregrasp) return;
+  for (auto [name, poses] :
+       {std::pair{"q_pregrasp", &grasps.q_pregrasp}, std::pair{"q_squeeze", &grasps.q_squeeze}}) {
+    *poses = read_matrix(path, name);
+    require_input(poses->rows() == grasps.q.rows() && poses->cols() == grasps.q.cols(),
+                  where + "'" + name + "' is " + std::to_string(poses->rows()) + " x " +
+                      std::to_string(poses->cols()) + ", 'q' is " + std::to_string(grasps.q.rows()) + " x " +
+                      std::to_string(grasps.q.cols()));
+    for (Eigen::Index i = 0; i < poses->rows(); ++i) {
+      if (poses->row(i).array().isNaN().all()) continue;  // this grasp has none
+      require_input(poses->row(i).allFinite() && poses->row(i).head<HandModel::kNumVirtual>() ==
+                                                     grasps.q.row(i).head<HandModel::kNumVirtual>(),
+                    where + "'" + name + "' row " + std::to_string(i) +
+                        " is not finite or has another base pose (its first six values) than the grasp's");
+    }
+  }
+}
+
+}  // namespace
+
 GraspSet read_grasp_file(const std::filesystem::path& path) {
   GraspSet grasps;
   {
@@ -118,6 +151,7 @@ GraspSet read_grasp_file(const std::filesystem::path& path) {
                     "grasp file '" + path.string() + "': q[" + std::to_string(i) + ", " + std::to_string(j) +
                         "] (grasp " + std::to_string(i) + ", joint '" + grasps.joint_names[j] + "') is " +
                         std::to_string(grasps.q(i, j)));
+  read_closing_poses(path, grasps);
   return grasps;
 }
 
@@ -140,6 +174,10 @@ void write_grasp_file(const std::filesystem::path& path, const GraspSet& grasps)
   writer.attribute("joint_names", grasps.joint_names);
   writer.attribute("hand", grasps.hand);
   writer.attribute("object", grasps.object);
+  if (grasps.q_pregrasp.size() > 0) {
+    writer.write("q_pregrasp", grasps.q_pregrasp);
+    writer.write("q_squeeze", grasps.q_squeeze);
+  }
   writer.close();
 }
 
@@ -189,7 +227,8 @@ void write_dataset(hid_t file, const std::string& name, hid_t file_type, hid_t m
   bool empty = false;
   for (int i = 0; i < rank; ++i) empty |= dims[i] == 0;
   if (!empty)
-    check_write(H5Dwrite(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "writing '" + name + "'");
+    check_write(H5Dwrite(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+                "writing '" + name + "'");
 }
 }  // namespace
 
@@ -237,7 +276,8 @@ void write_string_attribute(hid_t object, const std::string& name, const std::ve
   if (!attribute.ok()) throw std::runtime_error("HDF5: cannot create attribute '" + name + "'");
   std::vector<const char*> pointers;
   for (const std::string& s : values) pointers.push_back(s.c_str());
-  if (!values.empty()) check_write(H5Awrite(attribute, type, pointers.data()), "writing attribute '" + name + "'");
+  if (!values.empty())
+    check_write(H5Awrite(attribute, type, pointers.data()), "writing attribute '" + name + "'");
 }
 }  // namespace
 

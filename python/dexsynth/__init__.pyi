@@ -20,6 +20,15 @@ class BaseHold:
     @property
     def value(self) -> int: ...
 
+class ClosingPoseOptions:
+    """Each grasp's pre-grasp and squeeze (solver/closing_poses.h)."""
+    pregrasp_distance: float  # default 0.005
+    squeeze_distance: float  # default 0.005
+    iterations: int  # default 8
+    damping: float  # default 0.0001
+    def __init__(self, *, pregrasp_distance: float = ..., squeeze_distance: float = ..., iterations: int = ..., damping: float = ...) -> None: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+
 class ControllerOptions:
     """The grasp controller's rule."""
     min_score: float  # default 0.3
@@ -123,6 +132,14 @@ class GraspSet:
     @property
     def q(self) -> numpy.typing.NDArray[Any]:
         """(n, num_full)"""
+        ...
+    @property
+    def q_pregrasp(self) -> numpy.typing.NDArray[Any]:
+        """(n, num_full) or empty: each grasp's pre-grasp"""
+        ...
+    @property
+    def q_squeeze(self) -> numpy.typing.NDArray[Any]:
+        """(n, num_full) or empty: each grasp's squeeze"""
         ...
 
 class Hand:
@@ -489,6 +506,7 @@ class Protocol:
     object_mass: float  # default 0.0
     outer_fraction: float  # default 0.25
     inner_fraction: float  # default 0.15
+    grasp_closing_poses: bool  # default False
     schedule: ForceSchedule  # default ...
     closing_time: float  # default 1.0
     pregrasp_to_grasp_time: float  # default 0.0
@@ -505,7 +523,7 @@ class Protocol:
     max_initial_penetration: float  # default -1.0
     flag_penetration: float  # default 0.01
     max_self_penetration: float  # default -1.0
-    def __init__(self, *, name: str = ..., timestep: float = ..., substeps: int = ..., gravity: List[Any] = ..., integrator: str = ..., cone: str = ..., condim: int = ..., friction: float = ..., torsional_friction: float = ..., rolling_friction: float = ..., impratio: float = ..., noslip_iterations: int = ..., solver_iterations: int = ..., tolerance: float = ..., hand_solref: List[Any] = ..., hand_solimp: List[Any] = ..., object_solref: List[Any] = ..., object_solimp: List[Any] = ..., hand_self_collision: bool = ..., finger_stiffness: float = ..., finger_damping: float = ..., armature: float = ..., base_hold: BaseHold = ..., base_stiffness: float = ..., base_damping: float = ..., rigid_wrist: bool = ..., density: float = ..., object_mass: float = ..., outer_fraction: float = ..., inner_fraction: float = ..., schedule: ForceSchedule = ..., closing_time: float = ..., pregrasp_to_grasp_time: float = ..., grasp_to_squeeze_time: float = ..., interpolation_points: int = ..., force_acceleration: float = ..., force_time: float = ..., check_interval: float = ..., directions: List[Any] = ..., max_displacement: float = ..., max_rotation: float = ..., max_filter_distance: float = ..., displacement_from_start: bool = ..., max_initial_penetration: float = ..., flag_penetration: float = ..., max_self_penetration: float = ...) -> None: ...
+    def __init__(self, *, name: str = ..., timestep: float = ..., substeps: int = ..., gravity: List[Any] = ..., integrator: str = ..., cone: str = ..., condim: int = ..., friction: float = ..., torsional_friction: float = ..., rolling_friction: float = ..., impratio: float = ..., noslip_iterations: int = ..., solver_iterations: int = ..., tolerance: float = ..., hand_solref: List[Any] = ..., hand_solimp: List[Any] = ..., object_solref: List[Any] = ..., object_solimp: List[Any] = ..., hand_self_collision: bool = ..., finger_stiffness: float = ..., finger_damping: float = ..., armature: float = ..., base_hold: BaseHold = ..., base_stiffness: float = ..., base_damping: float = ..., rigid_wrist: bool = ..., density: float = ..., object_mass: float = ..., outer_fraction: float = ..., inner_fraction: float = ..., grasp_closing_poses: bool = ..., schedule: ForceSchedule = ..., closing_time: float = ..., pregrasp_to_grasp_time: float = ..., grasp_to_squeeze_time: float = ..., interpolation_points: int = ..., force_acceleration: float = ..., force_time: float = ..., check_interval: float = ..., directions: List[Any] = ..., max_displacement: float = ..., max_rotation: float = ..., max_filter_distance: float = ..., displacement_from_start: bool = ..., max_initial_penetration: float = ..., flag_penetration: float = ..., max_self_penetration: float = ...) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...
     def describe(self) -> str: ...
     @staticmethod
@@ -663,9 +681,10 @@ class SynthesisOptions:
     palm: Optional[Any]  # default ...
     table: Optional[Any]  # default ...
     link_penetration: bool  # default True
+    closing_poses: ClosingPoseOptions  # default ...
     initial_q_full: List[Any]  # default ...
     threads: int  # default 0
-    def __init__(self, *, num_grasps: int = ..., seed: int = ..., first_index: int = ..., solver: RefinementSolver = ..., weights: EnergyWeights = ..., candidates_per_finger: int = ..., contact_file: Optional[Any] = ..., initializer: InitializerOptions = ..., explorer: ExplorerOptions = ..., ipopt: IpoptOptions = ..., nlopt: NloptOptions = ..., palm: Optional[Any] = ..., table: Optional[Any] = ..., link_penetration: bool = ..., initial_q_full: List[Any] = ..., threads: int = ...) -> None: ...
+    def __init__(self, *, num_grasps: int = ..., seed: int = ..., first_index: int = ..., solver: RefinementSolver = ..., weights: EnergyWeights = ..., candidates_per_finger: int = ..., contact_file: Optional[Any] = ..., initializer: InitializerOptions = ..., explorer: ExplorerOptions = ..., ipopt: IpoptOptions = ..., nlopt: NloptOptions = ..., palm: Optional[Any] = ..., table: Optional[Any] = ..., link_penetration: bool = ..., closing_poses: ClosingPoseOptions = ..., initial_q_full: List[Any] = ..., threads: int = ...) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...
     @staticmethod
     def from_json(text: str) -> SynthesisOptions:
@@ -688,6 +707,14 @@ class SynthesisResult:
     @property
     def q(self) -> numpy.typing.NDArray[Any]:
         """(n, num_full) grasps."""
+        ...
+    @property
+    def q_pregrasp(self) -> object:
+        """(n, num_full) pre-grasps (NaN rows for grasps without one), or None when no grasp has one."""
+        ...
+    @property
+    def q_squeeze(self) -> object:
+        """(n, num_full) squeezes, as q_pregrasp."""
         ...
     @property
     def seconds(self) -> float: ...
@@ -713,6 +740,14 @@ class SynthesizedGrasp:
     def max_penetration(self) -> float: ...
     @property
     def q_full(self) -> numpy.typing.NDArray[Any]: ...
+    @property
+    def q_pregrasp(self) -> numpy.typing.NDArray[Any]:
+        """Pre-grasp: every contact closing_poses.pregrasp_distance off the surface (empty when 0)."""
+        ...
+    @property
+    def q_squeeze(self) -> numpy.typing.NDArray[Any]:
+        """Squeeze: every contact closing_poses.squeeze_distance inside (empty when 0)."""
+        ...
     @property
     def seed(self) -> int: ...
     @property
@@ -819,8 +854,8 @@ def tabletop(hand: Hand, object: Object, *, q: object = None, matrices: object =
     """The seed's tabletop mode (dro::tabletop): no input (synthesised per orientation), one, or one per orientation. Keyword arguments are TabletopOptions fields."""
     ...
 
-def validate(hand: Hand, object: Object, q: object, protocol: object = 'paper', threads: int = 0, out: str = '', options: object = None, **kwargs: Any) -> ValidationResult:
-    """The MuJoCo success test of every row of q ((n, num_full) or (num_full,)) under `protocol` ('paper', 'strict' or a Protocol), on `threads` threads (0: all; results do not depend on it). The object's convex pieces come from object.source as `dexsynth validate --object` loads them. out: also write the results file of `dexsynth validate`. Keyword arguments are ValidateOptions fields. A grasp that falls or diverges is a result, never an exception. Releases the GIL."""
+def validate(hand: Hand, object: Object, q: object, protocol: object = 'paper', threads: int = 0, out: str = '', options: object = None, q_pregrasp: object = None, q_squeeze: object = None, **kwargs: Any) -> ValidationResult:
+    """The MuJoCo success test of every row of q ((n, num_full) or (num_full,)) under `protocol` ('paper', 'strict' or a Protocol), on `threads` threads (0: all; results do not depend on it). The object's convex pieces come from object.source as `dexsynth validate --object` loads them. out: also write the results file of `dexsynth validate`. q_pregrasp, q_squeeze: each grasp's own closing poses (shaped as q; SynthesizedGrasp.q_pregrasp), which protocols with grasp_closing_poses (strict) close along. Keyword arguments are ValidateOptions fields. A grasp that falls or diverges is a result, never an exception. Releases the GIL."""
     ...
 
 def write_grasp_file(path: os.PathLike, grasps: GraspSet) -> None:

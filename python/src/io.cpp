@@ -37,19 +37,22 @@ py::object array_to_numpy(const Array& array) {
 
 void register_io(py::module_& m) {
   py::class_<GraspSet>(m, "GraspSet", "The grasps a grasp file holds.")
-      .def(py::init([](py::object q, std::vector<std::string> joint_names, std::string hand, std::string object) {
-             GraspSet set;
-             set.q = matrix_arg(q, "q", -1, static_cast<Eigen::Index>(joint_names.size()), true).matrix();
-             set.joint_names = std::move(joint_names);
-             set.hand = std::move(hand);
-             set.object = std::move(object);
-             return set;
-           }),
+      .def(py::init(
+               [](py::object q, std::vector<std::string> joint_names, std::string hand, std::string object) {
+                 GraspSet set;
+                 set.q = matrix_arg(q, "q", -1, static_cast<Eigen::Index>(joint_names.size()), true).matrix();
+                 set.joint_names = std::move(joint_names);
+                 set.hand = std::move(hand);
+                 set.object = std::move(object);
+                 return set;
+               }),
            py::arg("q"), py::arg("joint_names"), py::arg("hand") = "", py::arg("object") = "")
       .def_readwrite("q", &GraspSet::q, "(n, num_full)")
       .def_readwrite("joint_names", &GraspSet::joint_names)
       .def_readwrite("hand", &GraspSet::hand)
       .def_readwrite("object", &GraspSet::object)
+      .def_readwrite("q_pregrasp", &GraspSet::q_pregrasp, "(n, num_full) or empty: each grasp's pre-grasp")
+      .def_readwrite("q_squeeze", &GraspSet::q_squeeze, "(n, num_full) or empty: each grasp's squeeze")
       .def("__len__", [](const GraspSet& self) { return self.q.rows(); });
 
   m.def(
@@ -59,7 +62,8 @@ void register_io(py::module_& m) {
         return read_grasp_file(path);
       },
       py::arg("path"),
-      "Reads `q`, `joint_names` (and `hand`, `object`) of a grasp file. ValueError names the file and dataset.");
+      "Reads `q`, `joint_names` (and `hand`, `object`) of a grasp file. ValueError names the file and "
+      "dataset.");
   m.def(
       "write_grasp_file",
       [](const std::filesystem::path& path, const GraspSet& grasps) {
@@ -76,18 +80,20 @@ void register_io(py::module_& m) {
       "ValueError unless the file's joint names are the hand's q_full names.");
   m.def(
       "write_grasps",
-      [](const std::filesystem::path& path, const HandModel& hand, py::object result, const std::string& object,
-         py::object options) {
+      [](const std::filesystem::path& path, const HandModel& hand, py::object result,
+         const std::string& object, py::object options) {
         const SynthesisResult synthesis = py::isinstance<dro::RefineResult>(result)
                                               ? result.cast<const dro::RefineResult&>().as_synthesis_result()
                                               : result.cast<SynthesisResult>();
         Table table = synthesis_table(hand, synthesis);
         if (!object.empty()) table.set_attribute("object", object);
-        if (!options.is_none()) table.set_attribute("options", synthesis_options_json(options.cast<SynthesisOptions>()));
+        if (!options.is_none())
+          table.set_attribute("options", synthesis_options_json(options.cast<SynthesisOptions>()));
         py::gil_scoped_release release;
         write_table(path, table);
       },
-      py::arg("path"), py::arg("hand"), py::arg("result"), py::arg("object") = "", py::arg("options") = py::none(),
+      py::arg("path"), py::arg("hand"), py::arg("result"), py::arg("object") = "",
+      py::arg("options") = py::none(),
       "Writes a SynthesisResult or RefineResult in the grasp file format of `dexsynth generate` (q, seed, "
       "energy, energy terms, solver summary, contacts; docs/FORMAT.md), atomically.");
   m.def(
@@ -130,7 +136,8 @@ void register_io(py::module_& m) {
         return dro::read_matrices(path, std::filesystem::path(object_cloud));
       },
       py::arg("path"), py::arg("object_cloud") = "",
-      "Reads a D(R,O) matrix file (.h5, or .npy with object_cloud: the object points' .npy; default beside).");
+      "Reads a D(R,O) matrix file (.h5, or .npy with object_cloud: the object points' .npy; default "
+      "beside).");
   m.def("write_matrices", &dro::write_matrices, py::arg("path"), py::arg("matrices"),
         py::call_guard<py::gil_scoped_release>(), "Writes a D(R,O) matrix file (.h5 or .npy), atomically.");
 }

@@ -24,7 +24,8 @@ py::class_<T> options_class(py::module_& m, const char* name, const char* doc) {
           }),
           (std::string("A default-constructed C++ ") + name + " with the given fields set.").c_str());
   cls.def("__copy__", [](const T& self) { return T(self); });
-  cls.def("__deepcopy__", [](const T& self, py::dict) { return T(self); }, py::arg("memo"));
+  cls.def(
+      "__deepcopy__", [](const T& self, py::dict) { return T(self); }, py::arg("memo"));
   cls.attr("__dexsynth_options__") = true;
   cls.def("__repr__", [name](py::object self) {
     std::string text = std::string(name) + "(";
@@ -37,16 +38,19 @@ py::class_<T> options_class(py::module_& m, const char* name, const char* doc) {
     }
     return text + ")";
   });
-  cls.def("to_dict", [](py::object self) {
-    py::dict out;
-    for (const py::handle& field : py::list(self.attr("__dexsynth_fields__"))) {
-      py::object value = self.attr(field);
-      if (!value.is_none() && py::hasattr(py::type::handle_of(value), "__dexsynth_options__"))
-        value = value.attr("to_dict")();
-      out[field] = value;
-    }
-    return out;
-  }, "The fields as a dict (nested option structs as dicts).");
+  cls.def(
+      "to_dict",
+      [](py::object self) {
+        py::dict out;
+        for (const py::handle& field : py::list(self.attr("__dexsynth_fields__"))) {
+          py::object value = self.attr(field);
+          if (!value.is_none() && py::hasattr(py::type::handle_of(value), "__dexsynth_options__"))
+            value = value.attr("to_dict")();
+          out[field] = value;
+        }
+        return out;
+      },
+      "The fields as a dict (nested option structs as dicts).");
   return cls;
 }
 
@@ -54,8 +58,8 @@ py::class_<T> options_class(py::module_& m, const char* name, const char* doc) {
 template <typename T, typename Class, typename Member>
 void field(py::class_<T>& cls, const char* name, Member Class::*member, const char* doc = "") {
   cls.def_readwrite(name, member, doc);
-  py::list fields = py::hasattr(cls, "__dexsynth_fields__") ? py::list(cls.attr("__dexsynth_fields__"))
-                                                               : py::list();
+  py::list fields =
+      py::hasattr(cls, "__dexsynth_fields__") ? py::list(cls.attr("__dexsynth_fields__")) : py::list();
   fields.append(name);
   cls.attr("__dexsynth_fields__") = fields;
 }
@@ -67,7 +71,8 @@ void named_enum(py::enum_<E>& cls) {
             const py::dict members = py::type::of<E>().attr("__members__");
             if (!members.contains(text)) {
               std::string known;
-              for (const auto& [key, value] : members) known += (known.empty() ? "" : ", ") + py::str(key).cast<std::string>();
+              for (const auto& [key, value] : members)
+                known += (known.empty() ? "" : ", ") + py::str(key).cast<std::string>();
               throw InputError("'" + text + "' is not one of " + known);
             }
             return members[py::str(text)].cast<E>();
@@ -80,32 +85,33 @@ void named_enum(py::enum_<E>& cls) {
 
 void register_options(py::module_& m) {
   // Enumerations.
-  auto enum_RefinementSolver = py::enum_<RefinementSolver>(m, "RefinementSolver", "The solver of the polish after exploration.")
-      .value("ipopt", RefinementSolver::kIpopt)
-      .value("nlopt", RefinementSolver::kNlopt)
-      .value("explore_only", RefinementSolver::kExploreOnly);
+  auto enum_RefinementSolver =
+      py::enum_<RefinementSolver>(m, "RefinementSolver", "The solver of the polish after exploration.")
+          .value("ipopt", RefinementSolver::kIpopt)
+          .value("nlopt", RefinementSolver::kNlopt)
+          .value("explore_only", RefinementSolver::kExploreOnly);
   auto enum_HessianApproximation = py::enum_<HessianApproximation>(m, "HessianApproximation")
-      .value("gauss_newton", HessianApproximation::kGaussNewton)
-      .value("limited_memory", HessianApproximation::kLimitedMemory);
+                                       .value("gauss_newton", HessianApproximation::kGaussNewton)
+                                       .value("limited_memory", HessianApproximation::kLimitedMemory);
   auto enum_IpoptLinearSolver = py::enum_<IpoptLinearSolver>(m, "IpoptLinearSolver")
-      .value("dense_ldl", IpoptLinearSolver::kDenseLdl)
-      .value("mumps", IpoptLinearSolver::kMumps);
+                                    .value("dense_ldl", IpoptLinearSolver::kDenseLdl)
+                                    .value("mumps", IpoptLinearSolver::kMumps);
   auto enum_Multilateration = py::enum_<dro::Multilateration>(m, "Multilateration")
-      .value("closed_form", dro::Multilateration::kClosedForm)
-      .value("robust", dro::Multilateration::kRobust);
+                                  .value("closed_form", dro::Multilateration::kClosedForm)
+                                  .value("robust", dro::Multilateration::kRobust);
   auto enum_IkSolver = py::enum_<dro::IkSolver>(m, "IkSolver")
-      .value("gauss_newton", dro::IkSolver::kGaussNewton)
-      .value("nlopt", dro::IkSolver::kNlopt)
-      .value("ipopt", dro::IkSolver::kIpopt);
+                           .value("gauss_newton", dro::IkSolver::kGaussNewton)
+                           .value("nlopt", dro::IkSolver::kNlopt)
+                           .value("ipopt", dro::IkSolver::kIpopt);
   auto enum_IkTargets = py::enum_<dro::IkTargets>(m, "IkTargets")
-      .value("origins_and_tips", dro::IkTargets::kOriginsAndTips)
-      .value("points", dro::IkTargets::kPoints);
+                            .value("origins_and_tips", dro::IkTargets::kOriginsAndTips)
+                            .value("points", dro::IkTargets::kPoints);
   auto enum_BaseHold = py::enum_<BaseHold>(m, "BaseHold")
-      .value("position_control", BaseHold::kPositionControl)
-      .value("weld", BaseHold::kWeld);
+                           .value("position_control", BaseHold::kPositionControl)
+                           .value("weld", BaseHold::kWeld);
   auto enum_ForceSchedule = py::enum_<ForceSchedule>(m, "ForceSchedule")
-      .value("sequential", ForceSchedule::kSequential)
-      .value("fresh_reset", ForceSchedule::kFreshReset);
+                                .value("sequential", ForceSchedule::kSequential)
+                                .value("fresh_reset", ForceSchedule::kFreshReset);
 
   named_enum(enum_RefinementSolver);
   named_enum(enum_HessianApproximation);
@@ -144,6 +150,12 @@ void register_options(py::module_& m) {
   field(initializer, "jitter_degrees", &InitializerOptions::jitter_degrees);
   field(initializer, "joint_sigma", &InitializerOptions::joint_sigma);
 
+  auto closing = options_class<ClosingPoseOptions>(
+      m, "ClosingPoseOptions", "Each grasp's pre-grasp and squeeze (solver/closing_poses.h).");
+  field(closing, "pregrasp_distance", &ClosingPoseOptions::pregrasp_distance);
+  field(closing, "squeeze_distance", &ClosingPoseOptions::squeeze_distance);
+  field(closing, "iterations", &ClosingPoseOptions::iterations);
+  field(closing, "damping", &ClosingPoseOptions::damping);
   auto explorer = options_class<ExplorerOptions>(m, "ExplorerOptions", "The annealing explorer's options.");
   field(explorer, "steps", &ExplorerOptions::steps);
   field(explorer, "step_size", &ExplorerOptions::step_size);
@@ -221,16 +233,18 @@ void register_options(py::module_& m) {
   field(synthesis, "palm", &SynthesisOptions::palm);
   field(synthesis, "table", &SynthesisOptions::table);
   field(synthesis, "link_penetration", &SynthesisOptions::link_penetration);
+  field(synthesis, "closing_poses", &SynthesisOptions::closing_poses);
   field(synthesis, "initial_q_full", &SynthesisOptions::initial_q_full);
   field(synthesis, "threads", &SynthesisOptions::threads);
-  synthesis.def("to_json", [](const SynthesisOptions& self) { return synthesis_options_json(self); },
-                "The JSON that grasp files record (synthesis_options_json).");
+  synthesis.def(
+      "to_json", [](const SynthesisOptions& self) { return synthesis_options_json(self); },
+      "The JSON that grasp files record (synthesis_options_json).");
   synthesis.def_static("from_json", &synthesis_options_from_json, py::arg("text"),
                        "The inverse of to_json (num_grasps, seed, first_index, threads at their defaults).");
 
   // dro
   auto multilateration = options_class<dro::MultilaterationOptions>(m, "MultilaterationOptions",
-                                                                   "Robot points from matrix rows.");
+                                                                    "Robot points from matrix rows.");
   field(multilateration, "method", &dro::MultilaterationOptions::method);
   field(multilateration, "nearest", &dro::MultilaterationOptions::nearest);
   field(multilateration, "weight_length", &dro::MultilaterationOptions::weight_length);
@@ -308,6 +322,7 @@ void register_options(py::module_& m) {
   field(protocol, "object_mass", &Protocol::object_mass);
   field(protocol, "outer_fraction", &Protocol::outer_fraction);
   field(protocol, "inner_fraction", &Protocol::inner_fraction);
+  field(protocol, "grasp_closing_poses", &Protocol::grasp_closing_poses);
   field(protocol, "schedule", &Protocol::schedule);
   field(protocol, "closing_time", &Protocol::closing_time);
   field(protocol, "pregrasp_to_grasp_time", &Protocol::pregrasp_to_grasp_time);
@@ -330,7 +345,8 @@ void register_options(py::module_& m) {
       .def_static("preset_names", &Protocol::preset_names)
       .def("to_json", &Protocol::to_json)
       .def("describe", &Protocol::describe)
-      .def("validate", &Protocol::validate, "Raises ValueError naming the first constant that breaks its rule.");
+      .def("validate", &Protocol::validate,
+           "Raises ValueError naming the first constant that breaks its rule.");
 }
 
 }  // namespace dexsynth::python

@@ -86,7 +86,8 @@ void register_sim(py::module_& m) {
   m.def(
       "validate",
       [](const HandModel& hand, const PyObject& object, py::object q, py::object protocol, int threads,
-         const std::string& out, py::object options, py::kwargs kwargs) {
+         const std::string& out, py::object options, py::object q_pregrasp, py::object q_squeeze,
+         py::kwargs kwargs) {
         ValidationResult result;
         result.protocol = py::isinstance<py::str>(protocol) ? Protocol::preset(protocol.cast<std::string>())
                                                             : protocol.cast<Protocol>();
@@ -94,16 +95,25 @@ void register_sim(py::module_& m) {
         const ValidateOptions parsed = options_from<ValidateOptions>(options, kwargs, "validate");
         bool single = false;
         const Eigen::MatrixXd Q = full_configurations(hand, q, "q", &single);
+        require_input(q_pregrasp.is_none() == q_squeeze.is_none(),
+                      "validate: q_pregrasp and q_squeeze come together (each grasp's closing poses)");
+        Eigen::MatrixXd Q_pregrasp, Q_squeeze;
+        if (!q_pregrasp.is_none()) {
+          Q_pregrasp = full_configurations(hand, q_pregrasp, "q_pregrasp", nullptr);
+          Q_squeeze = full_configurations(hand, q_squeeze, "q_squeeze", nullptr);
+        }
         {
           py::gil_scoped_release release;
           const SimObject sim_object = load_sim_object(object.source);
           const SimScene scene = SimScene::build(hand, sim_object, result.protocol);
           const auto begin = std::chrono::steady_clock::now();
-          result.results = validate_batch(scene, Q, parsed, threads);
+          result.results = validate_batch(scene, Q, parsed, threads, Q_pregrasp, Q_squeeze);
           result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
           if (!out.empty()) {
             GraspSet grasps;
             grasps.q = Q;
+            grasps.q_pregrasp = Q_pregrasp;
+            grasps.q_squeeze = Q_squeeze;
             grasps.joint_names = hand.full_joint_names();
             grasps.hand = hand.name();
             grasps.object = object.target.model->name();
@@ -113,11 +123,15 @@ void register_sim(py::module_& m) {
         return result;
       },
       py::arg("hand"), py::arg("object"), py::arg("q"), py::arg("protocol") = "paper", py::arg("threads") = 0,
-      py::arg("out") = "", py::arg("options") = py::none(),
+      py::arg("out") = "", py::arg("options") = py::none(), py::arg("q_pregrasp") = py::none(),
+      py::arg("q_squeeze") = py::none(),
       "The MuJoCo success test of every row of q ((n, num_full) or (num_full,)) under `protocol` ('paper', "
       "'strict' or a Protocol), on `threads` threads (0: all; results do not depend on it). The object's "
       "convex pieces come from object.source as `dexsynth validate --object` loads them. out: also write the "
-      "results file of `dexsynth validate`. Keyword arguments are ValidateOptions fields. A grasp that "
+      "results file of `dexsynth validate`. q_pregrasp, q_squeeze: each grasp's own closing poses (shaped as "
+      "q; "
+      "SynthesizedGrasp.q_pregrasp), which protocols with grasp_closing_poses (strict) close along. Keyword "
+      "arguments are ValidateOptions fields. A grasp that "
       "falls or diverges is a result, never an exception. Releases the GIL.");
 }
 

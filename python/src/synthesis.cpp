@@ -1,7 +1,10 @@
 // dexsynth.synthesize and its result types.
 
-#include "common.h"
 #include "dexsynth/solver/synthesis.h"
+#include <algorithm>
+#include <limits>
+
+#include "common.h"
 
 namespace dexsynth::python {
 namespace {
@@ -12,6 +15,20 @@ Eigen::MatrixXd stack_q(const Grasps& grasps, Get get, int cols) {
   Eigen::MatrixXd q(static_cast<Eigen::Index>(grasps.size()), cols);
   for (size_t i = 0; i < grasps.size(); ++i) q.row(static_cast<Eigen::Index>(i)) = get(grasps[i]).transpose();
   return q;
+}
+
+// A closing pose of every grasp as rows; NaN for a grasp without one; None when none has one.
+py::object stack_closing_pose(const std::vector<SynthesizedGrasp>& grasps,
+                              Eigen::VectorXd SynthesizedGrasp::*pose) {
+  Eigen::Index cols = 0;
+  for (const SynthesizedGrasp& grasp : grasps) cols = std::max(cols, (grasp.*pose).size());
+  if (cols == 0) return py::none();
+  Eigen::MatrixXd rows = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(grasps.size()), cols,
+                                                   std::numeric_limits<double>::quiet_NaN());
+  for (size_t i = 0; i < grasps.size(); ++i)
+    if ((grasps[i].*pose).size() == cols)
+      rows.row(static_cast<Eigen::Index>(i)) = (grasps[i].*pose).transpose();
+  return py::cast(rows);
 }
 
 }  // namespace
@@ -39,6 +56,11 @@ void register_synthesis(py::module_& m) {
       .def_readonly("explore_energy", &SynthesizedGrasp::explore_energy)
       .def_readonly("max_contact_distance", &SynthesizedGrasp::max_contact_distance)
       .def_readonly("max_penetration", &SynthesizedGrasp::max_penetration)
+      .def_readonly(
+          "q_pregrasp", &SynthesizedGrasp::q_pregrasp,
+          "Pre-grasp: every contact closing_poses.pregrasp_distance off the surface (empty when 0).")
+      .def_readonly("q_squeeze", &SynthesizedGrasp::q_squeeze,
+                    "Squeeze: every contact closing_poses.squeeze_distance inside (empty when 0).")
       .def_readonly("summary", &SynthesizedGrasp::summary);
 
   py::class_<SynthesisResult>(m, "SynthesisResult", "What synthesize returns.")
@@ -49,9 +71,22 @@ void register_synthesis(py::module_& m) {
           "q",
           [](const SynthesisResult& self) {
             const int cols = self.grasps.empty() ? 0 : static_cast<int>(self.grasps[0].q_full.size());
-            return stack_q(self.grasps, [](const SynthesizedGrasp& g) { return g.q_full; }, cols);
+            return stack_q(
+                self.grasps, [](const SynthesizedGrasp& g) { return g.q_full; }, cols);
           },
           "(n, num_full) grasps.")
+      .def_property_readonly(
+          "q_pregrasp",
+          [](const SynthesisResult& self) {
+            return stack_closing_pose(self.grasps, &SynthesizedGrasp::q_pregrasp);
+          },
+          "(n, num_full) pre-grasps (NaN rows for grasps without one), or None when no grasp has one.")
+      .def_property_readonly(
+          "q_squeeze",
+          [](const SynthesisResult& self) {
+            return stack_closing_pose(self.grasps, &SynthesizedGrasp::q_squeeze);
+          },
+          "(n, num_full) squeezes, as q_pregrasp.")
       .def_property_readonly(
           "energy",
           [](const SynthesisResult& self) {

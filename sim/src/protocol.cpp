@@ -77,6 +77,7 @@ Protocol Protocol::strict() {
   p.max_initial_penetration = 0.01;
   p.flag_penetration = 0.01;
   p.max_self_penetration = 0.01;
+  p.grasp_closing_poses = true;
   return p;
 }
 
@@ -94,7 +95,7 @@ std::string Protocol::to_json() const {
                                 solver_iterations_, tolerance_, hand_solref_, hand_solimp_, object_solref_,
                                 object_solimp_, hand_self_collision_, finger_stiffness_, finger_damping_,
                                 armature_, base_hold_, base_stiffness_, base_damping_, rigid_wrist_, density_,
-                                object_mass_, outer_fraction_, inner_fraction_, schedule_, closing_time_,
+                                object_mass_, outer_fraction_, inner_fraction_, grasp_closing_poses_, schedule_, closing_time_,
                                 pregrasp_to_grasp_time_, grasp_to_squeeze_time_, interpolation_points_,
                                 force_acceleration_, force_time_, check_interval_, directions_,
                                 max_displacement_, max_rotation_, max_filter_distance_,
@@ -133,6 +134,7 @@ std::string Protocol::to_json() const {
   j["object_mass"] = object_mass;
   j["outer_fraction"] = outer_fraction;
   j["inner_fraction"] = inner_fraction;
+  j["grasp_closing_poses"] = grasp_closing_poses;
   j["schedule"] = to_string(schedule);
   j["closing_time"] = closing_time;
   j["pregrasp_to_grasp_time"] = pregrasp_to_grasp_time;

@@ -376,7 +376,7 @@ void record_final_state(const Run& run, const HandModel& hand, const Protocol& p
 }  // namespace
 
 FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,
-                          const ValidateOptions& options) {
+                          const ValidateOptions& options, const ControllerTargets* poses) {
   const HandModel& hand = scene.hand();
   const Protocol& p = scene.protocol();
   require_input(q_full.size() == hand.num_full(), "grasp: q has " + std::to_string(q_full.size()) +
@@ -403,6 +403,17 @@ FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::Vec
       controller_targets(hand, q_full, closing.direction, p.outer_fraction, p.inner_fraction);
   r.q_outer = targets.q_outer;
   r.q_inner = targets.q_inner;
+  if (poses && p.grasp_closing_poses) {
+    for (const Eigen::VectorXd* pose : {&poses->q_outer, &poses->q_inner})
+      require_input(pose->size() == q_full.size() &&
+                        pose->head<HandModel::kNumVirtual>() == q_full.head<HandModel::kNumVirtual>(),
+                    "grasp: its pre-grasp and squeeze need " + std::to_string(q_full.size()) +
+                        " values and the grasp's base pose");
+    if (poses->q_outer.allFinite() && poses->q_inner.allFinite()) {
+      r.q_outer = poses->q_outer;
+      r.q_inner = poses->q_inner;
+    }
+  }
 
   Run run(scene, data.get());
   const double force = p.force_acceleration * scene.object_mass().mass;
@@ -423,15 +434,22 @@ FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::Vec
 }
 
 GraspResult validate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,
-                           const ValidateOptions& options) {
-  return simulate_grasp(scene, data, q_full, options).result;
+                           const ValidateOptions& options, const ControllerTargets* poses) {
+  return simulate_grasp(scene, data, q_full, options, poses).result;
 }
 
 std::vector<GraspResult> validate_batch(const SimScene& scene, const Eigen::MatrixXd& Q_full,
-                                        const ValidateOptions& options, int threads) {
+                                        const ValidateOptions& options, int threads,
+                                        const Eigen::MatrixXd& Q_pregrasp, const Eigen::MatrixXd& Q_squeeze) {
   require_input(Q_full.cols() == scene.hand().num_full(),
                 "grasps: " + std::to_string(Q_full.cols()) + " columns, hand '" + scene.hand().name() +
                     "' needs " + std::to_string(scene.hand().num_full()));
+  const bool with_poses = Q_pregrasp.size() > 0 || Q_squeeze.size() > 0;
+  for (const auto& [poses, name] : {std::pair{&Q_pregrasp, "q_pregrasp"}, std::pair{&Q_squeeze, "q_squeeze"}})
+    require_input(!with_poses || (poses->rows() == Q_full.rows() && poses->cols() == Q_full.cols()),
+                  std::string("grasps: ") + name + " is " + std::to_string(poses->rows()) + " x " +
+                      std::to_string(poses->cols()) + ", q is " + std::to_string(Q_full.rows()) + " x " +
+                      std::to_string(Q_full.cols()));
   std::vector<GraspResult> results(Q_full.rows());
   tbb::enumerable_thread_specific<std::unique_ptr<SimData>> workspaces;
   auto body = [&] {
@@ -439,7 +457,12 @@ std::vector<GraspResult> validate_batch(const SimScene& scene, const Eigen::Matr
       std::unique_ptr<SimData>& data = workspaces.local();
       if (!data) data = std::make_unique<SimData>(scene);
       for (Eigen::Index i = range.begin(); i != range.end(); ++i)
-        results[i] = validate_grasp(scene, *data, Q_full.row(i).transpose(), options);
+        if (with_poses) {
+          const ControllerTargets poses{Q_pregrasp.row(i).transpose(), Q_squeeze.row(i).transpose()};
+          results[i] = validate_grasp(scene, *data, Q_full.row(i).transpose(), options, &poses);
+        } else {
+          results[i] = validate_grasp(scene, *data, Q_full.row(i).transpose(), options);
+        }
     });
   };
   if (threads > 0) {

@@ -143,6 +143,22 @@ void read_explorer(const json& j, ExplorerOptions& o, const std::string& w) {
   read(j, "noise", noise, w);
 }
 
+json closing_poses_json(const ClosingPoseOptions& o) {
+  const auto& [pregrasp_distance, squeeze_distance, iterations, damping] = o;
+  return {{"pregrasp_distance", pregrasp_distance},
+          {"squeeze_distance", squeeze_distance},
+          {"iterations", iterations},
+          {"damping", damping}};
+}
+
+void read_closing_poses(const json& j, ClosingPoseOptions& o, const std::string& w) {
+  auto& [pregrasp_distance, squeeze_distance, iterations, damping] = o;
+  read(j, "pregrasp_distance", pregrasp_distance, w);
+  read(j, "squeeze_distance", squeeze_distance, w);
+  read(j, "iterations", iterations, w);
+  read(j, "damping", damping, w);
+}
+
 json ipopt_json(const IpoptOptions& o) {
   const auto& [max_iterations, tolerance, stagnation_tolerance, stagnation_iterations, initial_barrier,
                max_seconds, hessian, gauss_newton_damping, linear_solver, print_level, derivative_test,
@@ -226,8 +242,8 @@ const json& member(const json& j, const char* key, const std::string& where) {
 
 std::string synthesis_options_json(const SynthesisOptions& options) {
   const auto& [num_grasps, seed, first_index, solver, weights, candidates_per_finger, contact_file,
-               initializer, explorer, ipopt, nlopt, palm, table, link_penetration, initial_q_full, threads] =
-      options;
+               initializer, explorer, ipopt, nlopt, palm, table, link_penetration, closing_poses,
+               initial_q_full, threads] = options;
   (void)num_grasps, (void)seed, (void)first_index, (void)threads;  // per run, chunk or process: not here
   json starts = json::array();
   for (const Eigen::VectorXd& q : initial_q_full)
@@ -243,6 +259,7 @@ std::string synthesis_options_json(const SynthesisOptions& options) {
                   {"palm", palm_json(palm)},
                   {"table", table_json(table)},
                   {"link_penetration", link_penetration},
+                  {"closing_poses", closing_poses_json(closing_poses)},
                   {"initial_q_full", starts}};
   return j.dump();
 }
@@ -256,7 +273,8 @@ SynthesisOptions synthesis_options_from_json(const std::string& text) {
   }
   SynthesisOptions options;
   auto& [num_grasps, seed, first_index, solver, weights, candidates_per_finger, contact_file, initializer,
-         explorer, ipopt, nlopt, palm, table, link_penetration, initial_q_full, threads] = options;
+         explorer, ipopt, nlopt, palm, table, link_penetration, closing_poses, initial_q_full, threads] =
+      options;
   (void)num_grasps, (void)seed, (void)first_index, (void)threads;
   const std::string w = "synthesis";
   std::string solver_name;
@@ -280,6 +298,7 @@ SynthesisOptions synthesis_options_from_json(const std::string& text) {
     read(t, "offset", table->offset, w + ".table");
   }
   read(j, "link_penetration", link_penetration, w);
+  read_closing_poses(member(j, "closing_poses", w), closing_poses, w + ".closing_poses");
   std::vector<std::vector<double>> starts;
   read(j, "initial_q_full", starts, w);
   for (const std::vector<double>& q : starts)

@@ -93,6 +93,13 @@ void check_synthesis_options(const SynthesisOptions& options) {
         "from below the table plane");
   }
   if (options.solver == RefinementSolver::kNlopt) check_nlopt_algorithm(options.nlopt.algorithm);
+  for (const auto& [value, name] : {std::pair{options.closing_poses.pregrasp_distance, "--pregrasp-distance"},
+                                    std::pair{options.closing_poses.squeeze_distance, "--squeeze-distance"}})
+    require_input(
+        std::isfinite(value) && value >= 0 && value <= 0.05,
+        std::string("synthesis: ") + name + " must be within [0, 0.05] m, got " + std::to_string(value));
+  require_input(options.closing_poses.iterations >= 1 && options.closing_poses.damping >= 0,
+                "synthesis: closing_poses needs iterations >= 1 and damping >= 0");
 }
 
 namespace {
@@ -143,6 +150,17 @@ void measure_contact_gap_and_penetration(const HandModel& hand, const ObjectFiel
   for (int k = 0; k < cloud.rows(); ++k)
     grasp.max_penetration =
         std::max(grasp.max_penetration, -field.signed_distance(cloud.row(k).transpose(), nullptr, nullptr));
+}
+
+void add_closing_poses(const HandModel& hand, const ObjectField& field,
+                       const std::vector<LinkPoint>& contacts, const ClosingPoseOptions& options,
+                       SynthesizedGrasp& grasp) {
+  grasp.q_pregrasp.resize(0);
+  grasp.q_squeeze.resize(0);
+  if (options.pregrasp_distance <= 0 || !grasp.q_full.allFinite()) return;
+  const ClosingPoses poses = closing_poses(hand, field, grasp.q_full, contacts, options);
+  grasp.q_pregrasp = poses.q_pregrasp;
+  grasp.q_squeeze = poses.q_squeeze;
 }
 
 Eigen::VectorXd with_base_pose(const HandModel& hand, const Eigen::Isometry3d& X_WB, Eigen::VectorXd q) {
@@ -306,6 +324,7 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     grasp.energy = current.value;
     grasp.terms = current.term_values;
     measure_contact_gap_and_penetration(hand, object.field, contacts, data, grasp);
+    add_closing_poses(hand, object.field, contacts, options.closing_poses, grasp);
     if (progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
       progress(++finished, options.num_grasps);

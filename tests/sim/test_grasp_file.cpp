@@ -1,6 +1,7 @@
 // HDF5 grasp and result files: round trip, clear errors for missing data and foreign joint orders, and the
 // same bytes for the same results whatever the thread count.
 
+#include <cmath>
 #include <fstream>
 #include <iterator>
 
@@ -62,6 +63,55 @@ TEST(GraspFile, RoundTripAndJointNameCheck) {
   EXPECT_THROW(read_grasp_file(temp_path("missing.h5")), InputError);
   std::filesystem::remove(path);
   std::filesystem::remove(temp_path("empty.h5"));
+}
+
+TEST(GraspFile, ClosingPosesRoundTripAndRefusals) {
+  const HandModel hand = HandModel::from_urdf(testing::demo_hand_urdf());
+  GraspSet grasps;
+  grasps.joint_names = hand.full_joint_names();
+  grasps.q = Eigen::MatrixXd::Random(3, hand.num_full());
+  grasps.q_pregrasp = Eigen::MatrixXd::Random(3, hand.num_full());
+  grasps.q_pregrasp.leftCols(6) = grasps.q.leftCols(6);
+  grasps.q_squeeze = 2 * grasps.q - grasps.q_pregrasp;
+  grasps.q_pregrasp.row(1).setConstant(std::nan(""));  // a grasp without poses
+  grasps.q_squeeze.row(1).setConstant(std::nan(""));
+  const auto path = temp_path("poses.h5");
+  write_grasp_file(path, grasps);
+  const GraspSet back = read_grasp_file(path);
+  EXPECT_EQ(back.q, grasps.q);
+  EXPECT_TRUE(back.q_pregrasp.row(1).array().isNaN().all());
+  EXPECT_EQ(back.q_pregrasp.row(2), grasps.q_pregrasp.row(2));
+  EXPECT_EQ(back.q_squeeze.row(0), grasps.q_squeeze.row(0));
+
+  auto refusal = [&](const GraspSet& bad) {
+    write_grasp_file(path, bad);
+    try {
+      read_grasp_file(path);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  GraspSet moved = grasps;
+  moved.q_squeeze(2, 0) += 0.01;
+  EXPECT_NE(refusal(moved).find("'q_squeeze' row 2"), std::string::npos) << refusal(moved);
+  GraspSet short_rows = grasps;
+  short_rows.q_pregrasp.conservativeResize(2, Eigen::NoChange);
+  short_rows.q_squeeze.conservativeResize(2, Eigen::NoChange);
+  EXPECT_NE(refusal(short_rows).find("'q_pregrasp' is 2 x"), std::string::npos) << refusal(short_rows);
+  {
+    Hdf5Writer writer(path);
+    writer.write("q", grasps.q);
+    writer.attribute("joint_names", grasps.joint_names);
+    writer.write("q_pregrasp", grasps.q);
+  }
+  try {
+    read_grasp_file(path);
+    FAIL() << "no error for a pre-grasp without its squeeze";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("without 'q_squeeze'"), std::string::npos) << error.what();
+  }
+  std::filesystem::remove(path);
 }
 
 TEST(ResultsFile, SameBytesWhateverTheThreadCount) {

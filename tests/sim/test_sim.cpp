@@ -105,6 +105,8 @@ TEST(Protocol, PresetsCarryTheIssuesConstants) {
   EXPECT_DOUBLE_EQ(strict.force_acceleration, 10.0);
   EXPECT_DOUBLE_EQ(strict.force_time, 2.0);
   EXPECT_DOUBLE_EQ(strict.max_displacement, 0.05);
+  EXPECT_TRUE(strict.grasp_closing_poses);
+  EXPECT_FALSE(Protocol::paper().grasp_closing_poses);
   EXPECT_NEAR(strict.max_rotation, 15.0 * std::numbers::pi / 180.0, 1e-15);
   EXPECT_DOUBLE_EQ(strict.max_initial_penetration, 0.01);
   EXPECT_EQ(strict.schedule, ForceSchedule::kFreshReset);
@@ -261,6 +263,40 @@ TEST_F(DemoHandSim, FirmEnclosingGraspsSucceedUnderPaper) {
     // The final q, re-expressed in the object's frame, still holds the object where it was.
     EXPECT_LT((r.q_final.head<3>() - q.head<3>()).norm(), 0.01) << item.label;
   }
+}
+
+// A grasp's own closing poses drive the strict controller and are ignored by the paper's. Poses that keep
+// the fingers open (pre-grasp = squeeze = the open hand) never close on the object: it falls out under
+// strict; the controller's own q_outer / q_inner would have closed the hand.
+TEST_F(DemoHandSim, GraspClosingPosesDriveStrictOnly) {
+  const EnclosedObject item = enclosed_objects()[0];
+  const SimScene paper = SimScene::build(*hand_, item.object, Protocol::paper());
+  const Eigen::VectorXd q = testing::demo_enclosing_grasp(paper, item.p_HC);
+  Eigen::VectorXd q_open = testing::demo_open_configuration(*hand_, item.p_HC);
+  q_open.head<6>() = q.head<6>();
+  const ControllerTargets open_poses{q_open, q_open};
+  SimData paper_data(paper);
+  const GraspResult paper_plain = validate_grasp(paper, paper_data, q);
+  const GraspResult paper_posed = validate_grasp(paper, paper_data, q, {}, &open_poses);
+  EXPECT_EQ(paper_posed.q_outer, paper_plain.q_outer);
+  EXPECT_EQ(paper_posed.displacement, paper_plain.displacement);  // bitwise: the poses are not read
+
+  const SimScene strict = SimScene::build(*hand_, item.object, Protocol::strict());
+  SimData strict_data(strict);
+  const GraspResult strict_plain = validate_grasp(strict, strict_data, q);
+  const GraspResult strict_posed = validate_grasp(strict, strict_data, q, {}, &open_poses);
+  EXPECT_EQ(strict_posed.q_outer, q_open);
+  EXPECT_EQ(strict_posed.q_inner, q_open);
+  EXPECT_NE(strict_plain.q_inner, q_open);
+  EXPECT_FALSE(strict_posed.success) << describe(strict_posed);
+  EXPECT_EQ(strict_posed.failure, "moved") << describe(strict_posed);
+  EXPECT_GT(strict_plain.links_in_contact, strict_posed.links_in_contact) << describe(strict_plain);
+
+  // A pose with another base pose than the grasp's is refused, naming it.
+  Eigen::VectorXd moved = q_open;
+  moved[0] += 0.01;
+  const ControllerTargets bad{moved, q_open};
+  EXPECT_THROW(validate_grasp(strict, strict_data, q, {}, &bad), InputError);
 }
 
 TEST_F(DemoHandSim, BatchesAreDeterministicWhateverTheThreadCount) {

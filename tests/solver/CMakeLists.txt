@@ -3,3 +3,4 @@ dexsynth_add_test(test_dense_ma27 SOURCES test_dense_ma27.cpp LIBS dexsynth::sol
 dexsynth_add_test(test_synthesis SOURCES test_synthesis.cpp LIBS dexsynth::solver)
 find_package(nlohmann_json CONFIG REQUIRED)
 dexsynth_add_test(test_options_json SOURCES test_options_json.cpp LIBS dexsynth::solver nlohmann_json::nlohmann_json)
+dexsynth_add_test(test_closing_poses SOURCES test_closing_poses.cpp LIBS dexsynth::solver)

@@ -23,10 +23,14 @@ struct GraspSet {
   Eigen::MatrixXd q;                     ///< n x num_full
   std::vector<std::string> joint_names;  ///< num_full names, the q_full order
   std::string hand, object;              ///< optional `hand` / `object` attributes ("" when absent)
+  /// Optional `q_pregrasp` / `q_squeeze` (n x num_full each, or both empty): each grasp's own closing
+  /// poses (solver/closing_poses.h), with the grasp's base pose; a NaN row is a grasp without them.
+  Eigen::MatrixXd q_pregrasp, q_squeeze;
 };
 
-/// Reads `q` and `joint_names` (and `hand`, `object` when present). Throws InputError naming the file
-/// and dataset when either is missing, `q` is not 2-D float, or the sizes disagree.
+/// Reads `q` and `joint_names` (and `hand`, `object`, `q_pregrasp` and `q_squeeze` when present). Throws
+/// InputError naming the file and dataset when either is missing, `q` is not 2-D float, the sizes
+/// disagree, or a pre-grasp or squeeze row has another base pose than its grasp.
 GraspSet read_grasp_file(const std::filesystem::path& path);
 
 /// Throws InputError unless `grasps.joint_names` equals the hand's q_full names, listing the first

@@ -62,6 +62,9 @@ struct Protocol {
   // (closing limit - q).
   double outer_fraction = 0.25;
   double inner_fraction = 0.15;
+  /// A grasp's own pre-grasp and squeeze poses (BODex, Dexonomy: stored with the grasp by synthesis),
+  /// where given, replace q_outer and q_inner; grasps without them use the fractions above.
+  bool grasp_closing_poses = false;
   // Schedule.
   ForceSchedule schedule = ForceSchedule::kSequential;
   double closing_time = 1.0;            ///< paper: q_outer -> q_inner target held for this long, s

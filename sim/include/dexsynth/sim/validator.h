@@ -77,13 +77,18 @@ class SimData {
 
 /// Tests one grasp (q_full, size num_full, object frame = world). `data` is reset first, so the result
 /// depends only on the scene and the grasp. Throws InputError only for a q of the wrong size.
+/// `poses`, when given and the protocol's grasp_closing_poses is on, are the grasp's own pre-grasp
+/// (q_outer) and squeeze (q_inner), full configurations whose base pose must equal the grasp's.
 GraspResult validate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,
-                           const ValidateOptions& options = {});
+                           const ValidateOptions& options = {}, const ControllerTargets* poses = nullptr);
 
 /// Tests every row of Q_full (n x num_full) in parallel on `threads` threads (0: TBB's default). The
 /// results, bit for bit, do not depend on the thread count.
+/// Q_pregrasp and Q_squeeze: empty, or each grasp's own poses (n x num_full each; see validate_grasp).
 std::vector<GraspResult> validate_batch(const SimScene& scene, const Eigen::MatrixXd& Q_full,
-                                        const ValidateOptions& options = {}, int threads = 0);
+                                        const ValidateOptions& options = {}, int threads = 0,
+                                        const Eigen::MatrixXd& Q_pregrasp = {},
+                                        const Eigen::MatrixXd& Q_squeeze = {});
 
 /// Simulation state at the end of a test, for pictures: the hand configuration (q_full in world) and
 /// the object pose. Runs the same test as validate_grasp.
@@ -94,7 +99,7 @@ struct FinalState {
   Eigen::Vector4d quat_WO = Eigen::Vector4d(1, 0, 0, 0);  ///< w x y z
 };
 FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,
-                          const ValidateOptions& options = {});
+                          const ValidateOptions& options = {}, const ControllerTargets* poses = nullptr);
 
 /// Intrinsic XYZ angles (roll, pitch, yaw) of R = Rx(roll) Ry(pitch) Rz(yaw), each shifted by a multiple
 /// of 2 pi to lie nearest `near`.

@@ -17,6 +17,7 @@
 #include "dexsynth/energies/grasp_energy.h"
 #include "dexsynth/energies/hand_collision.h"
 #include "dexsynth/geometry/shape.h"
+#include "dexsynth/solver/closing_poses.h"
 #include "dexsynth/solver/solvers.h"
 
 namespace dexsynth {
@@ -81,6 +82,9 @@ struct SynthesisOptions {
   /// hulls of the links' collision geometry). On by default: grasps whose fingers cross fail the strict
   /// test (docs/SYNTHESIS.md, "Link penetration by default").
   bool link_penetration = true;
+  /// Each grasp's pre-grasp and squeeze poses (solver/closing_poses.h), which the strict test closes
+  /// along; a pregrasp_distance of 0 makes none.
+  ClosingPoseOptions closing_poses;
   /// Instead of the initialiser: start grasp i from initial_q_full[i % size] (full vectors).
   std::vector<Eigen::VectorXd> initial_q_full;
   int threads = 0;  ///< 0: TBB's default
@@ -95,7 +99,9 @@ struct SynthesizedGrasp {
   double explore_energy = 0.0;        ///< energy after exploration, before refinement
   double max_contact_distance = 0.0;  ///< max |phi| over the contacts (m)
   double max_penetration = 0.0;       ///< deepest hand point-cloud point inside the object (m, >= 0)
-  SolveSummary summary;               ///< of the refinement (empty solver name for explore-only)
+  /// Pre-grasp and squeeze (full vectors; empty when closing_poses.pregrasp_distance is 0).
+  Eigen::VectorXd q_pregrasp, q_squeeze;
+  SolveSummary summary;  ///< of the refinement (empty solver name for explore-only)
 };
 
 struct SynthesisResult {
@@ -143,6 +149,11 @@ Eigen::VectorXd initial_configuration(const HandModel& hand, const PalmFrame& pa
 void measure_contact_gap_and_penetration(const HandModel& hand, const ObjectField& field,
                                          const std::vector<LinkPoint>& contacts, HandData& data,
                                          SynthesizedGrasp& grasp);
+
+/// Sets grasp.q_pregrasp and grasp.q_squeeze (closing_poses at grasp.q_full) when
+/// options.pregrasp_distance > 0 and the grasp is finite; leaves them empty otherwise.
+void add_closing_poses(const HandModel& hand, const ObjectField& field, const std::vector<LinkPoint>& contacts,
+                       const ClosingPoseOptions& options, SynthesizedGrasp& grasp);
 
 /// Independent q whose base pose is X_WB with the given finger joints (q's virtual part replaced).
 Eigen::VectorXd with_base_pose(const HandModel& hand, const Eigen::Isometry3d& X_WB, Eigen::VectorXd q);
