@@ -118,6 +118,33 @@ BENCHMARK_CAPTURE(run, leap_ipopt_mumps, "leap_hand/leap_hand_right.urdf", Refin
     ->Unit(benchmark::kMillisecond)
     ->Iterations(4);
 
+// What the closing poses (solver/closing_poses.h) add to each grasp: 16 grasps made once without them, then
+// their pre-grasp and squeeze alone, per second; against the same hand's *_slsqp_link_penetration rate.
+void closing_poses_only(benchmark::State& state, const std::string& hand_path) {
+  const AppleScene& s = scene(hand_path);
+  SynthesisOptions options;
+  options.num_grasps = 16;
+  options.threads = 1;
+  options.closing_poses.pregrasp_distance = 0.0;
+  const SynthesisResult result = synthesize(s.hand, SynthesisObject{*s.field, s.surface}, options);
+  const ContactCandidates candidates =
+      ContactCandidates::from_hand(s.hand, options.candidates_per_finger, options.seed);
+  double worst_error = 0.0;
+  for (auto _ : state)
+    for (const SynthesizedGrasp& grasp : result.grasps) {
+      const ClosingPoses poses = closing_poses(s.hand, *s.field, grasp.q_full,
+                                               candidates.select(grasp.contacts), ClosingPoseOptions{});
+      worst_error = std::max(worst_error, poses.max_offset_error);
+      benchmark::DoNotOptimize(poses.q_squeeze.data());
+    }
+  state.counters["grasps_per_s"] = benchmark::Counter(16.0 * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["max_offset_error_mm"] = 1000 * worst_error;
+}
+BENCHMARK_CAPTURE(closing_poses_only, allegro, kAllegro)->Unit(benchmark::kMillisecond)->Iterations(20);
+BENCHMARK_CAPTURE(closing_poses_only, leap, "leap_hand/leap_hand_right.urdf")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(20);
+
 // Scaling: the same 4 x 16 grasps on 1 and 2 threads, per second of wall time (issue 19). Ipopt's rows run a
 // fixed 4 iterations (seeds 0 to 3), so that the dense and MUMPS rows and both thread counts polish the
 // same grasps.

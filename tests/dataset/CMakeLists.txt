@@ -7,7 +7,12 @@ add_test(NAME dataset_pipeline_resume_and_identity
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_pipeline.sh $<TARGET_FILE:dexsynth>
           ${PROJECT_SOURCE_DIR}/assets/demo_hand/demo_hand.urdf ${CMAKE_CURRENT_BINARY_DIR}/pipeline
           ${DEXSYNTH_WITH_MPI})
-set_tests_properties(dataset_pipeline_resume_and_identity PROPERTIES TIMEOUT 600)
+# 600 s, or DEXSYNTH_TEST_TIMEOUT where longer (scripts/sanitize.sh: 3000 s; under TSan it runs past 600 s).
+set(pipeline_timeout 600)
+if(DEXSYNTH_TEST_TIMEOUT GREATER pipeline_timeout)
+  set(pipeline_timeout ${DEXSYNTH_TEST_TIMEOUT})
+endif()
+set_tests_properties(dataset_pipeline_resume_and_identity PROPERTIES TIMEOUT ${pipeline_timeout})
 
 # Python users: h5py opens a built dataset; shapes, names and values checked against the C++ side.
 add_test(NAME dataset_python_h5py
