@@ -10,8 +10,8 @@
 #include "commands.h"
 #include "dexsynth/core/error.h"
 #include "dexsynth/dataset/synthesis_table.h"
-#include "dexsynth/kinematics/hand_model.h"
 #include "dexsynth/io/hdf5_table.h"
+#include "dexsynth/kinematics/hand_model.h"
 #include "synthesis_cli.h"
 
 namespace dexsynth::cli {
@@ -43,14 +43,16 @@ void add_generate_command(CLI::App& app) {
   add_synthesis_options(command, args->synthesis);
   command->add_flag("--quiet", args->quiet, "No progress line (it is shown only on a terminal anyway)");
   command->callback([args] {
-    require_usage(args->num_grasps > 0, "-n/--num-grasps: " + std::to_string(args->num_grasps) + " must be >= 1");
+    require_usage(args->num_grasps > 0,
+                  "-n/--num-grasps: " + std::to_string(args->num_grasps) + " must be >= 1");
     SynthesisOptions options = make_synthesis_options(args->synthesis);
     require_writable_output(args->out, "--out");
     const HandModel hand = HandModel::from_urdf(args->hand);
     options.num_grasps = args->num_grasps;
     options.seed = args->seed;
     // An unwritable output failed above, before any file was read, not after the run.
-    const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed);
+    const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
+                                                         {}, args->synthesis.solid == "mesh+pieces");
 
     ProgressLine progress("generate", "grasps", show_progress(args->quiet, false));
     const SynthesisResult result =
@@ -65,6 +67,7 @@ void add_generate_command(CLI::App& app) {
     run["num_grasps"] = args->num_grasps;
     run["seed"] = args->seed;
     run["distance"] = to_string(target.field->mode());
+    run["solid"] = args->synthesis.solid;
     run["version"] = DEXSYNTH_VERSION;
     table.set_attribute("options", run.dump());
     write_table(args->out, table);

@@ -118,7 +118,8 @@ void add_object_commands(CLI::App& app) {
   info->add_flag("--json", info_args->json, "Print one JSON object instead of text");
   info->callback([info_args] {
     require_usage(std::isfinite(info_args->density) && info_args->density > 0, "--density must be positive");
-    require_usage(std::isfinite(info_args->scale) && info_args->scale != 0, "--scale: must be finite and non-zero");
+    require_usage(std::isfinite(info_args->scale) && info_args->scale != 0,
+                  "--scale: must be finite and non-zero");
     ObjectOptions options;
     options.build_grid = false;
     options.scale.setConstant(info_args->scale);
@@ -138,7 +139,9 @@ void add_object_commands(CLI::App& app) {
   auto sdf_args = std::make_shared<SdfArgs>();
   CLI::App* sdf = object->add_subcommand(
       "sdf", "Signed distance and outward gradient: one 'x y z' per line in, one 'distance nx ny nz' out");
-  sdf->add_option("mesh", sdf_args->mesh, "Mesh file or procedural spec")->required()->check(object_argument());
+  sdf->add_option("mesh", sdf_args->mesh, "Mesh file or procedural spec")
+      ->required()
+      ->check(object_argument());
   sdf->add_option("--points", sdf_args->points,
                   "Text file with one 'x y z' per line (metres); '-' reads stdin")
       ->required();
@@ -149,8 +152,10 @@ void add_object_commands(CLI::App& app) {
   sdf->add_option("--scale", sdf_args->scale, "Multiply every coordinate (default 1)");
   sdf->add_flag("--recenter", sdf_args->recenter, "Move the centre of mass to the origin first");
   sdf->callback([sdf_args] {
-    require_usage(std::isfinite(sdf_args->scale) && sdf_args->scale != 0, "--scale: must be finite and non-zero");
-    require_usage(std::isfinite(sdf_args->cell_size) && sdf_args->cell_size > 0, "--cell-size: must be positive");
+    require_usage(std::isfinite(sdf_args->scale) && sdf_args->scale != 0,
+                  "--scale: must be finite and non-zero");
+    require_usage(std::isfinite(sdf_args->cell_size) && sdf_args->cell_size > 0,
+                  "--cell-size: must be positive");
     std::ifstream file;
     std::istream* in = &std::cin;
     if (sdf_args->points != "-") {
@@ -199,7 +204,9 @@ void add_object_commands(CLI::App& app) {
   CLI::App* grid_error = object->add_subcommand(
       "grid-error",
       "Error of the cached grid against the exact query near the surface (a Markdown table row each)");
-  grid_error->add_option("meshes", error_args->meshes, "Mesh files or procedural specs")->required()->check(object_argument());
+  grid_error->add_option("meshes", error_args->meshes, "Mesh files or procedural specs")
+      ->required()
+      ->check(object_argument());
   grid_error->add_option("--cell-size", error_args->cell_size, "Grid cell size in metres");
   grid_error->add_option("--band", error_args->band, "Only points within this distance of the surface (m)");
   grid_error->add_option("--points", error_args->points, "Points drawn per object");

@@ -102,6 +102,12 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
           "exact, analytic")
       ->check(CLI::IsMember({"default", "cached", "exact", "analytic"}))
       ->capture_default_str();
+  command
+      ->add_option("--solid", args.solid,
+                   "What the grasp is made against: the mesh, or the mesh united with its convex pieces "
+                   "(mesh+pieces: what the simulator collides with; the pieces fill a mug's cavity)")
+      ->check(CLI::IsMember({"mesh", "mesh+pieces"}))
+      ->capture_default_str();
   command->add_option("--ipopt-option", args.ipopt_options,
                       "Passed to Ipopt as NAME=VALUE (numbers as numeric or integer options, else strings); "
                       "repeatable, e.g. --ipopt-option mu_strategy=adaptive --ipopt-option max_iter=50");

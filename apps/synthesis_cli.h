@@ -14,7 +14,7 @@
 namespace dexsynth::cli {
 
 struct SynthesisArgs {
-  std::string solver = "nlopt:LD_SLSQP", palm_direction, distance = "default", contact_file;
+  std::string solver = "nlopt:LD_SLSQP", palm_direction, distance = "default", contact_file, solid = "mesh";
   int threads = 0, explore_steps = -1, candidates = 24;
   double palm_cone = 30.0, table_height = NAN;
   bool link_penetration = true;

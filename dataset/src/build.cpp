@@ -13,8 +13,8 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
 #include "dexsynth/dataset/synthesis_table.h"
-#include "dexsynth/kinematics/hand_model.h"
 #include "dexsynth/io/hdf5_table.h"
+#include "dexsynth/kinematics/hand_model.h"
 #include "run_folder.h"
 
 namespace dexsynth {
@@ -53,6 +53,7 @@ nlohmann::json settings_json(const BuildOptions& options) {
           {"chunk_size", options.chunk_size},
           {"seed", options.seed},
           {"distance", options.distance},
+          {"solid", options.solid_with_pieces ? "mesh+pieces" : "mesh"},
           {"synthesis", nlohmann::json::parse(synthesis_options_json(options.synthesis))},
           {"objects", objects},
           {"version", DEXSYNTH_VERSION}};
@@ -123,8 +124,9 @@ BuildReport build_dataset(const BuildOptions& options, const fs::path& directory
     const std::uint64_t seed = object_seed(options.seed, object.name);
     std::optional<SynthesisTarget> target;
     try {
-      target = load_synthesis_target(object.source, options.distance, seed,
-                                     directory / "cache" / (object.name + ".grid"));
+      target =
+          load_synthesis_target(object.source, options.distance, seed,
+                                directory / "cache" / (object.name + ".grid"), options.solid_with_pieces);
     } catch (const std::exception& error) {
       const std::string reason = error.what();
       run_folder::log(log_file, "object " + object.name + " ('" + object.source + "') skipped: " + reason);

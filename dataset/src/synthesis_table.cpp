@@ -91,9 +91,11 @@ ObjectModel load_object_model(const std::string& source, const ObjectOptions& op
 }
 
 SynthesisTarget load_synthesis_target(const std::string& source, const std::string& distance,
-                                      std::uint64_t seed, const std::filesystem::path& grid_file) {
+                                      std::uint64_t seed, const std::filesystem::path& grid_file,
+                                      bool solid_with_pieces) {
   ObjectOptions object_options;
   object_options.grid_file = grid_file;
+  object_options.solid_with_pieces = solid_with_pieces;
   // Without a run's own file, the user's grid cache: a mesh seen before loads in milliseconds.
   if (grid_file.empty()) object_options.grid_cache_directory = default_grid_cache_directory();
   // A procedural shape's distance is analytic: its grid would be built for nothing.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <numbers>
 #include <numeric>
 #include <regex>
@@ -47,6 +48,11 @@ struct ObjectModel::Data {
   std::optional<MassProperties> mesh_mass;
   ConvexPieces pieces;
   bool grid_loaded = false;
+  // ObjectOptions::solid_with_pieces: per piece its face planes (outward unit normal n, offset n . a) and
+  // a closest-point tree.
+  bool solid_with_pieces = false;
+  std::vector<std::vector<std::pair<Eigen::Vector3d, double>>> piece_planes;
+  std::vector<std::unique_ptr<detail::ClosestPointTree>> piece_trees;
 };
 
 namespace {
@@ -206,6 +212,20 @@ ObjectModel ObjectModel::build(std::vector<TriangleMesh> pieces, const std::stri
   compute_normals(data->mesh, data->face_normal, data->vertex_normal, data->edge_normal);
   data->tree = std::make_unique<detail::ClosestPointTree>(data->mesh);
   data->winding = WindingNumberTree(data->mesh, options.winding_accuracy);
+  data->solid_with_pieces = options.solid_with_pieces;
+  if (data->solid_with_pieces)
+    for (const TriangleMesh& piece : data->pieces.pieces) {
+      std::vector<std::pair<Eigen::Vector3d, double>> planes;
+      for (int f = 0; f < piece.num_faces(); ++f) {
+        const Eigen::Vector3d a = piece.vertices.row(piece.faces(f, 0));
+        const Eigen::Vector3d b = piece.vertices.row(piece.faces(f, 1));
+        const Eigen::Vector3d c = piece.vertices.row(piece.faces(f, 2));
+        const Eigen::Vector3d n = (b - a).cross(c - a);
+        if (n.norm() > 1e-18) planes.emplace_back(n.normalized(), n.normalized().dot(a));
+      }
+      data->piece_planes.push_back(std::move(planes));
+      data->piece_trees.push_back(std::make_unique<detail::ClosestPointTree>(piece));
+    }
 
   std::uint64_t hash = 1469598103934665603ull;
   hash = fnv1a(data->mesh.vertices.data(), sizeof(double) * data->mesh.vertices.size(), hash);
@@ -213,6 +233,9 @@ ObjectModel ObjectModel::build(std::vector<TriangleMesh> pieces, const std::stri
   const int rule = static_cast<int>(data->rule);
   hash = fnv1a(&rule, sizeof rule, hash);
   hash = fnv1a(&options.winding_accuracy, sizeof(double), hash);
+  if (data->solid_with_pieces)
+    for (const TriangleMesh& piece : data->pieces.pieces)
+      hash = fnv1a(piece.vertices.data(), sizeof(double) * piece.vertices.size(), hash);
   data->hash = hash;
 
   ObjectModel model;
@@ -342,7 +365,42 @@ DistanceQuery ObjectModel::query(const Eigen::Vector3d& p_OQ) const {
   out.distance = inside ? -distance : distance;
   const double tiny = 1e-12;
   out.gradient = distance > tiny ? Eigen::Vector3d((inside ? -1.0 : 1.0) * offset / distance) : normal;
+  if (data.solid_with_pieces) unite_with_pieces(p_OQ, out);
   return out;
+}
+
+void ObjectModel::unite_with_pieces(const Eigen::Vector3d& p_OQ, DistanceQuery& out) const {
+  const Data& data = *data_;
+  for (size_t k = 0; k < data.piece_planes.size(); ++k) {
+    // The largest plane value: the exact signed distance inside a convex piece, a lower bound outside.
+    double depth = -std::numeric_limits<double>::infinity();
+    const Eigen::Vector3d* normal = nullptr;
+    for (const auto& [n, offset] : data.piece_planes[k]) {
+      const double value = n.dot(p_OQ) - offset;
+      if (value > depth) {
+        depth = value;
+        normal = &n;
+      }
+    }
+    if (depth >= out.distance || normal == nullptr) continue;  // this piece cannot be nearer
+    if (depth <= 0.0) {
+      out.distance = depth;
+      out.gradient = *normal;
+      out.p_OC = p_OQ - depth * *normal;
+      out.face = -1;
+      continue;
+    }
+    Eigen::Vector3d p_OC;
+    int face = -1;
+    data.piece_trees[k]->closest(p_OQ, p_OC, face);
+    const double distance = (p_OQ - p_OC).norm();
+    if (distance < out.distance) {
+      out.distance = distance;
+      out.gradient = distance > 1e-12 ? Eigen::Vector3d((p_OQ - p_OC) / distance) : *normal;
+      out.p_OC = p_OC;
+      out.face = -1;
+    }
+  }
 }
 
 double ObjectModel::signed_distance(const Eigen::Vector3d& p_OQ, Eigen::Vector3d* gradient,

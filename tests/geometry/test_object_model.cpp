@@ -187,6 +187,81 @@ TEST(ObjectModel, CachedGridErrorNearTheSurface) {
   }
 }
 
+// The solid united with its pieces: for a torus the one piece is its convex hull, which contains the torus,
+// so the union's signed distance is the hull's own, computed independently by a model of the hull mesh
+// (the mesh query, not the pieces' planes and trees). The hole, outside the torus, is inside the union.
+TEST(ObjectModel, SolidWithPiecesIsTheUnionOfMeshAndPieces) {
+  ObjectOptions options;
+  options.build_grid = false;
+  const ProceduralShape torus = ProceduralShape::torus(0.04, 0.012);
+  const ObjectModel plain = ObjectModel::procedural(torus, 48, options);
+  options.solid_with_pieces = true;
+  const ObjectModel united = ObjectModel::procedural(torus, 48, options);
+  ASSERT_EQ(united.convex_pieces().pieces.size(), 1u);
+  ObjectOptions hull_options;
+  hull_options.build_grid = false;
+  hull_options.find_shipped_pieces = false;
+  const ObjectModel hull = ObjectModel::from_mesh(united.convex_pieces().pieces[0], "hull", hull_options);
+  EXPECT_NE(plain.content_hash(), united.content_hash());
+  EXPECT_GT(plain.signed_distance(Eigen::Vector3d::Zero()), 0.02);
+  EXPECT_LT(united.signed_distance(Eigen::Vector3d::Zero()), -0.005);
+  Random random(5);
+  double worst = 0.0, worst_gradient = 0.0;
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector3d p(random.uniform(-0.07, 0.07), random.uniform(-0.07, 0.07),
+                            random.uniform(-0.03, 0.03));
+    Eigen::Vector3d g_united, g_hull;
+    const double d_united = united.signed_distance(p, &g_united), d_hull = hull.signed_distance(p, &g_hull);
+    worst = std::max(worst, std::abs(d_united - d_hull));
+    if (std::abs(d_hull) > 1e-3) worst_gradient = std::max(worst_gradient, (g_united - g_hull).norm());
+    // Never outside what either solid says is inside.
+    EXPECT_LE(d_united, plain.signed_distance(p) + 1e-12);
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_LT(worst_gradient, 1e-6);
+}
+
+// A real concave object: points in the mug's cavity are outside its mesh and inside its shipped pieces.
+TEST(ObjectModel, SolidWithPiecesFillsTheMugsCavity) {
+  const std::filesystem::path mug = testing::shared_assets() / "objects/contactdb/mug/mug.stl";
+  ObjectOptions options;
+  options.build_grid = false;
+  const ObjectModel plain = ObjectModel::from_mesh_file(mug, options);
+  options.solid_with_pieces = true;
+  const ObjectModel united = ObjectModel::from_mesh_file(mug, options);
+  ASSERT_GT(united.convex_pieces().pieces.size(), 1u);
+  Random random(3);
+  int cavity = 0, checked = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const Eigen::Vector3d p =
+        plain.min_corner() +
+        (plain.max_corner() - plain.min_corner())
+            .cwiseProduct(Eigen::Vector3d(random.uniform(), random.uniform(), random.uniform()));
+    const double d_plain = plain.signed_distance(p), d_united = united.signed_distance(p);
+    EXPECT_LE(d_united, d_plain + 1e-12);
+    // Inside a piece (by its planes, an independent test): inside the union.
+    bool in_piece = false;
+    for (const TriangleMesh& piece : united.convex_pieces().pieces) {
+      bool inside = true;
+      for (int f = 0; f < piece.num_faces() && inside; ++f) {
+        const Eigen::Vector3d a = piece.vertices.row(piece.faces(f, 0)),
+                              b = piece.vertices.row(piece.faces(f, 1)),
+                              c = piece.vertices.row(piece.faces(f, 2));
+        const Eigen::Vector3d n = (b - a).cross(c - a);
+        inside = n.norm() < 1e-18 || n.dot(p - a) <= 0.0;
+      }
+      in_piece = in_piece || inside;
+    }
+    if (in_piece) {
+      ++checked;
+      EXPECT_LE(d_united, 1e-12);
+      cavity += d_plain > 0.002;
+    }
+  }
+  EXPECT_GT(checked, 100);
+  EXPECT_GT(cavity, 20);  // the pieces fill space the mesh leaves open
+}
+
 TEST(ObjectModel, CachedGridOnProceduralSphere) {
   ObjectOptions options;
   options.grid.cell_size = 0.004;

@@ -27,6 +27,7 @@ struct BuildOptions {
   int chunk_size = 100;  ///< grasps per chunk file (the unit of resumption and sharding)
   std::uint64_t seed = 0;
   std::string distance = "default";  ///< default|cached|exact|analytic (load_synthesis_target)
+  bool solid_with_pieces = false;     ///< grasps made against the mesh united with its convex pieces
   /// Everything but num_grasps, seed and first_index, which each chunk sets; threads is per process.
   SynthesisOptions synthesis;
   Shard shard;

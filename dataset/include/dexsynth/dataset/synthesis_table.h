@@ -33,7 +33,10 @@ ObjectModel load_object_model(const std::string& source, const ObjectOptions& op
 
 /// `source` is a mesh file or a procedural spec; `distance` is default|cached|exact|analytic; the
 /// surface samples come from `seed`. A non-empty `grid_file` caches the distance grid there.
+/// `solid_with_pieces`: the distance is to the mesh united with its convex pieces (ObjectOptions); a
+/// procedural shape's analytic distance ignores it.
 SynthesisTarget load_synthesis_target(const std::string& source, const std::string& distance,
-                                      std::uint64_t seed, const std::filesystem::path& grid_file = {});
+                                      std::uint64_t seed, const std::filesystem::path& grid_file = {},
+                                      bool solid_with_pieces = false);
 
 }  // namespace dexsynth

@@ -69,6 +69,11 @@ struct ObjectOptions {
   std::filesystem::path convex_pieces_file;
   /// Look for collision/contact*.stl and collision/vhacd.obj beside the mesh file.
   bool find_shipped_pieces = true;
+  /// The solid the distance describes is the mesh united with its convex pieces: what the simulator
+  /// collides with (its pieces fill a mug's cavity). Outside, the distance to the union is exact (the
+  /// nearest of mesh and pieces); inside, the deepest of the mesh's and the containing pieces' own depths
+  /// (a lower bound of the depth below the union's surface). Off: the mesh alone.
+  bool solid_with_pieces = false;
   /// Far-field threshold of the hierarchical winding number (node distance / node radius).
   double winding_accuracy = 2.5;
 };
@@ -123,10 +128,13 @@ class ObjectModel {
   const Eigen::Vector3d& p_FO() const;
   Eigen::Vector3d min_corner() const;
   Eigen::Vector3d max_corner() const;
-  /// Identifies the cleaned mesh and the sign rule (what a stored grid must match).
+  /// Identifies the cleaned mesh, the sign rule and, with solid_with_pieces, the pieces (what a stored grid
+  /// must match).
   std::uint64_t content_hash() const;
 
-  /// Exact signed distance at p_OQ through the AABB tree, with the sign of sign_rule(). `gradient` and
+  /// Exact signed distance at p_OQ through the AABB tree, with the sign of sign_rule() (with
+  /// ObjectOptions::solid_with_pieces, to the union of mesh and pieces; DistanceQuery::face is then -1
+  /// where a piece is nearer). `gradient` and
   /// `p_OC` (nullable) get the unit outward gradient and the closest surface point. On the surface the
   /// gradient is the closest feature's pseudo-normal (winding-number meshes: the face normal).
   double signed_distance(const Eigen::Vector3d& p_OQ, Eigen::Vector3d* gradient = nullptr,
@@ -166,6 +174,8 @@ class ObjectModel {
   struct Data;
   std::shared_ptr<const Data> data_;
   std::shared_ptr<const DistanceGrid> grid_;
+  // With ObjectOptions::solid_with_pieces: the union's distance from the mesh's (`out`) and the pieces'.
+  void unite_with_pieces(const Eigen::Vector3d& p_OQ, DistanceQuery& out) const;
   static ObjectModel build(std::vector<TriangleMesh> pieces, const std::string& name,
                            const std::filesystem::path& path, std::optional<ProceduralShape> shape,
                            const ObjectOptions& options);
