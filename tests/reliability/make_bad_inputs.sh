@@ -90,6 +90,11 @@ grasp_file("q_nan.h5", np.where(np.arange(q.size).reshape(q.shape) == 7, np.nan,
 grasp_file("q_inf.h5", np.where(np.arange(q.size).reshape(q.shape) == 7, np.inf, q))
 grasp_file("wrong_names.h5", q, [n + "_x" for n in names])
 grasp_file("names_int.h5", q, np.arange(q.shape[1]))
+# Closing poses: a pre-grasp without its squeeze; a squeeze whose base pose is not the grasp's.
+grasp_file("pregrasp_alone.h5", q, q_pregrasp=q)
+moved = q.copy()
+moved[1, 0] += 0.01
+grasp_file("squeeze_moved_base.h5", q, q_pregrasp=q, q_squeeze=moved)
 # A q whose header claims 2^40 x 15 values (chunked, so the file stays small) with nothing written.
 with h5py.File("q_huge.h5", "w") as f:
     f.create_dataset("q", shape=(2**40, q.shape[1]), dtype="f8", chunks=(1, q.shape[1]))
