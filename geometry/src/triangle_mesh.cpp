@@ -118,15 +118,39 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
     collect_pieces(scene, *node.mChildren[c], transform, scale, file, pieces);
 }
 
-/// Throws unless the file starts with a PLY header that ends: assimp 5.2.5 loops for ever on a header
-/// without its "end_header" line (fuzz_mesh_ply found one of 173 bytes).
+/// Throws unless the file starts with a PLY header that ends, and whose elements fit in the file: assimp
+/// 5.2.5 loops for ever on a header without its "end_header" line (fuzz_mesh_ply found one of 173 bytes),
+/// and allocates what an element's count claims (one of 246 bytes claimed 5.6e36 vertices: a 46 GB
+/// allocation). An element with a property takes at least one byte per entry in every PLY format.
 void require_ply_header(const std::filesystem::path& path, const std::string& file) {
   std::ifstream in(path, std::ios::binary);
   std::string line;
   require_input(std::getline(in, line) && line.substr(0, 3) == "ply", "mesh '" + file + "': not a PLY file");
-  for (int count = 0; count < 10000 && std::getline(in, line); ++count) {
+  std::error_code error;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, error);
+  std::string element;
+  std::uintmax_t count = 0;
+  for (int lines = 0; lines < 10000 && std::getline(in, line); ++lines) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line == "end_header") return;
+    std::istringstream words(line);
+    std::string keyword;
+    words >> keyword;
+    if (keyword == "element") {
+      std::string count_text;
+      words >> element >> count_text;
+      const bool digits = !count_text.empty() && count_text.size() <= 19 &&
+                          count_text.find_first_not_of("0123456789") == std::string::npos;
+      require_input(digits, "mesh '" + file + "': the PLY header's element '" + element + "' has count '" +
+                                count_text + "' (not a count this reader takes)");
+      count = std::stoull(count_text);
+    } else if (keyword == "property" && !element.empty()) {
+      require_input(error || count <= bytes, "mesh '" + file + "': the PLY header's element '" + element +
+                                                 "' claims " + std::to_string(count) +
+                                                 " entries, more than the file's " + std::to_string(bytes) +
+                                                 " bytes can hold (a truncated or corrupt file)");
+      element.clear();
+    }
   }
   throw InputError("mesh '" + file +
                    "': the PLY header has no 'end_header' line (a truncated or corrupt file)");

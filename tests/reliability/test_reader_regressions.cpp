@@ -3,6 +3,7 @@
 // that folder makes a reader throw anything else (or crash, under scripts/sanitize.sh asan).
 
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <string>
 
@@ -65,6 +66,22 @@ TEST(ReaderRegressions, PlyHeaderWithoutEndIsRefusedNotHung) {
   const std::string message = refusal([&] { load_mesh(file); });
   EXPECT_NE(message.find(file.string()), std::string::npos) << message;
   EXPECT_NE(message.find("no 'end_header' line"), std::string::npos) << message;
+}
+
+// A PLY header whose element count no file could hold (fuzz_mesh_ply, 246 bytes claiming 5.6e36 vertices):
+// assimp asked for 46 GB. Refused before assimp reads it; so is a plausible count larger than the file.
+TEST(ReaderRegressions, PlyElementCountsBeyondTheFileAreRefusedBeforeAllocating) {
+  const std::filesystem::path file = kFolder / "assimp_huge_ply_element_count.ply";
+  const std::string message = refusal([&] { load_mesh(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("element 'vertex' has count '5555"), std::string::npos) << message;
+  const std::filesystem::path large = std::filesystem::temp_directory_path() / "dexsynth_large_count.ply";
+  std::ofstream(large) << "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\n"
+                          "property float x\nproperty float y\nproperty float z\nend_header\n";
+  const std::string large_message = refusal([&] { load_mesh(large); });
+  EXPECT_NE(large_message.find("claims 1000000000000 entries, more than the file's"), std::string::npos)
+      << large_message;
+  std::filesystem::remove(large);
 }
 
 // A table whose dataset claims 2^40 rows in a 6 kB file (fuzz_table): refused before allocating 8 TB.
