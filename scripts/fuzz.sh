@@ -40,8 +40,9 @@ cp "$root"/assets/demo_hand/*.urdf "$seeds/urdf/"
 if [[ -d $assets/hands ]]; then
   find "$assets/hands" -name '*.urdf' -size -200k | while read -r f; do ln -sf "$f" "$seeds/urdf/$(basename "$(dirname "$f")")-$(basename "$f")"; done
   # Small meshes only: libFuzzer mutates best below a few tens of kB.
-  find "$assets" -name '*.stl' -size -40k | sort | head -40 | while read -r f; do ln -sf "$f" "$seeds/stl/$(echo "$f" | md5sum | head -c 12).stl"; done
-  find "$assets" -name '*.obj' -size -60k | sort | head -20 | while read -r f; do ln -sf "$f" "$seeds/obj/$(echo "$f" | md5sum | head -c 12).obj"; done
+  # sed, not head: head leaves early and sort dies of SIGPIPE, which pipefail makes the script's exit (141).
+  find "$assets" -name '*.stl' -size -40k | sort | sed -n 1,40p | while read -r f; do ln -sf "$f" "$seeds/stl/$(echo "$f" | md5sum | head -c 12).stl"; done
+  find "$assets" -name '*.obj' -size -60k | sort | sed -n 1,20p | while read -r f; do ln -sf "$f" "$seeds/obj/$(echo "$f" | md5sum | head -c 12).obj"; done
 else
   echo "fuzz: no shared assets at $assets (set DEXSYNTH_ASSETS): seeds from the project only"
 fi
