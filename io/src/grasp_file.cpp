@@ -49,10 +49,8 @@ Handle open_file(const std::filesystem::path& path) {
   return Handle(id, H5Fclose);
 }
 
-}  // namespace
-
-Eigen::MatrixXd read_matrix(const std::filesystem::path& path, const std::string& name) {
-  Handle file = open_file(path);
+// A float or integer dataset of `file` (open, read from `path`) as a matrix.
+Eigen::MatrixXd read_matrix_of(hid_t file, const std::filesystem::path& path, const std::string& name) {
   const std::string where = "'" + path.string() + "', dataset '" + name + "'";
   require_input(H5Lexists(file, name.c_str(), H5P_DEFAULT) > 0, where + ": missing");
   Handle dataset(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
@@ -78,6 +76,13 @@ Eigen::MatrixXd read_matrix(const std::filesystem::path& path, const std::string
   return buffer;
 }
 
+}  // namespace
+
+Eigen::MatrixXd read_matrix(const std::filesystem::path& path, const std::string& name) {
+  Handle file = open_file(path);
+  return read_matrix_of(file, path, name);
+}
+
 std::string read_string_attribute(const std::filesystem::path& path, const std::string& name) {
   Handle file = open_file(path);
   const auto values = find_strings(file, name.c_str(), path);
@@ -87,21 +92,17 @@ std::string read_string_attribute(const std::filesystem::path& path, const std::
 
 namespace {
 
-void read_closing_poses(const std::filesystem::path& path, GraspSet& grasps) {
+void read_closing_poses(hid_t file, const std::filesystem::path& path, GraspSet& grasps) {
   const std::string where = "grasp file '" + path.string() + "': ";
-  bool has_pregrasp = false, has_squeeze = false;
-  {
-    Handle file = open_file(path);
-    has_pregrasp = H5Lexists(file, "q_pregrasp", H5P_DEFAULT) > 0;
-    has_squeeze = H5Lexists(file, "q_squeeze", H5P_DEFAULT) > 0;
-  }
+  const bool has_pregrasp = H5Lexists(file, "q_pregrasp", H5P_DEFAULT) > 0;
+  const bool has_squeeze = H5Lexists(file, "q_squeeze", H5P_DEFAULT) > 0;
   require_input(has_pregrasp == has_squeeze, where + "has '" + (has_pregrasp ? "q_pregrasp" : "q_squeeze") +
                                                  "' without '" + (has_pregrasp ? "q_squeeze" : "q_pregrasp") +
                                                  "' (a grasp's closing poses come in pairs)");
   if (!has_pregrasp) return;
   for (auto [name, poses] :
        {std::pair{"q_pregrasp", &grasps.q_pregrasp}, std::pair{"q_squeeze", &grasps.q_squeeze}}) {
-    *poses = read_matrix(path, name);
+    *poses = read_matrix_of(file, path, name);
     require_input(poses->rows() == grasps.q.rows() && poses->cols() == grasps.q.cols(),
                   where + "'" + name + "' is " + std::to_string(poses->rows()) + " x " +
                       std::to_string(poses->cols()) + ", 'q' is " + std::to_string(grasps.q.rows()) + " x " +
@@ -120,8 +121,9 @@ void read_closing_poses(const std::filesystem::path& path, GraspSet& grasps) {
 
 GraspSet read_grasp_file(const std::filesystem::path& path) {
   GraspSet grasps;
+  // One open (and one heap check) for the whole file.
+  Handle file = open_file(path);
   {
-    Handle file = open_file(path);
     require_input(H5Lexists(file, "q", H5P_DEFAULT) > 0,
                   "grasp file '" + path.string() + "': no dataset 'q' (n x num_full float64 joint vectors)");
     Handle dataset(H5Dopen2(file, "q", H5P_DEFAULT), H5Dclose);
@@ -138,7 +140,7 @@ GraspSet read_grasp_file(const std::filesystem::path& path) {
     if (auto object = find_strings(file, "object", path); object && !object->empty())
       grasps.object = object->front();
   }
-  grasps.q = read_matrix(path, "q");
+  grasps.q = read_matrix_of(file, path, "q");
   require_input(grasps.q.cols() == static_cast<Eigen::Index>(grasps.joint_names.size()),
                 "grasp file '" + path.string() + "': 'q' has " + std::to_string(grasps.q.cols()) +
                     " columns but 'joint_names' lists " + std::to_string(grasps.joint_names.size()) +
@@ -151,7 +153,7 @@ GraspSet read_grasp_file(const std::filesystem::path& path) {
                     "grasp file '" + path.string() + "': q[" + std::to_string(i) + ", " + std::to_string(j) +
                         "] (grasp " + std::to_string(i) + ", joint '" + grasps.joint_names[j] + "') is " +
                         std::to_string(grasps.q(i, j)));
-  read_closing_poses(path, grasps);
+  read_closing_poses(file, path, grasps);
   return grasps;
 }
 

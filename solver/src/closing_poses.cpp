@@ -20,8 +20,8 @@ ClosingPoses closing_poses(const HandModel& hand, const ObjectField& field, cons
   const Eigen::VectorXd lower = hand.independent_lower(), upper = hand.independent_upper();
   HandData data(hand);
   forward_kinematics(hand, data, q_full);
-  // Each contact's outward normal and its signed distance at the grasp: the pre-grasp raises every
-  // distance by pregrasp_distance. Only the normal motion is asked for: a finger with fewer joints than
+  // Each contact's outward normal and its position at the grasp: the pre-grasp moves every contact
+  // pregrasp_distance along its normal. Only the normal motion is asked for: a finger with fewer joints than
   // three (Barrett, Inspire) can still leave the surface, sliding along it as its joints allow.
   std::vector<Eigen::Vector3d> normal_W, p_grasp_W;
   for (const LinkPoint& contact : contacts) {
@@ -53,10 +53,10 @@ ClosingPoses closing_poses(const HandModel& hand, const ObjectField& field, cons
     if (rows == 0) return 0.0;
     for (int iteration = 0; iteration < options.iterations; ++iteration) {
       evaluate(q, offset);
-      Eigen::MatrixXd normal = J.transpose() * J;
-      const double scale = std::max(normal.diagonal().maxCoeff(), 1e-12);
-      normal.diagonal().array() += options.damping * scale;
-      const Eigen::VectorXd step = normal.ldlt().solve(-J.transpose() * residual);
+      Eigen::MatrixXd JtJ = J.transpose() * J;
+      const double scale = std::max(JtJ.diagonal().maxCoeff(), 1e-12);
+      JtJ.diagonal().array() += options.damping * scale;
+      const Eigen::VectorXd step = JtJ.ldlt().solve(-J.transpose() * residual);
       q.tail(fingers) = (q.tail(fingers) + step).cwiseMax(lower.tail(fingers)).cwiseMin(upper.tail(fingers));
     }
     evaluate(q, offset);
