@@ -16,6 +16,7 @@ const std::vector<std::pair<std::string, double EnergyWeights::*>>& weight_field
   static const std::vector<std::pair<std::string, double EnergyWeights::*>> fields = {
       {"force_closure", &EnergyWeights::force_closure},
       {"force_closure_rank", &EnergyWeights::force_closure_rank},
+      {"wrench_resistance", &EnergyWeights::wrench_resistance},
       {"contact_distance", &EnergyWeights::contact_distance},
       {"hand_penetration", &EnergyWeights::hand_penetration},
       {"joint_limits", &EnergyWeights::joint_limits},
@@ -119,7 +120,8 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
   command->add_option(
       "--weight", args.weights,
       "An energy term's weight as TERM=VALUE (>= 0), repeatable; terms and defaults: " + weight_defaults() +
-          " (force_closure_rank: DFC's rank term, off at 0; palm_orientation, table: with "
+          " (force_closure_rank: DFC's rank term, off at 0; wrench_resistance: forces in friction cones against "
+          "pushes and twists, off at 0; palm_orientation, table: with "
           "--palm-direction, --table; self_penetration, object_in_hand: unless --no-link-penetration)");
   command->add_flag("--link-penetration,!--no-link-penetration", args.link_penetration,
                     "Penalise self-penetration and object points inside the hand (convex hulls of the links' "

@@ -123,6 +123,8 @@ GraspEnergy GraspEnergy::with_default_terms(const HandModel& hand, const ObjectF
   energy.add(std::make_shared<ForceClosureTerm>(), weights.force_closure);
   if (weights.force_closure_rank > 0.0)
     energy.add(std::make_shared<ForceClosureRankTerm>(), weights.force_closure_rank);
+  if (weights.wrench_resistance > 0.0)
+    energy.add(std::make_shared<WrenchResistanceTerm>(), weights.wrench_resistance);
   energy.add(std::make_shared<ContactDistanceTerm>(), weights.contact_distance);
   energy.add(std::shared_ptr<const EnergyTerm>(HandPenetrationTerm::from_point_cloud(hand)),
              weights.hand_penetration);

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/energies/nonnegative_qp.h"
 
 namespace dexsynth {
 namespace {
@@ -83,6 +84,90 @@ void ForceClosureRankTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Ve
       point_jacobian(input.hand, input.data, input.contacts[i].link, input.contacts[i].p_L, J_WC);
       jacobian->row(k) -= 2.0 * inverse_scale * (w.transpose() * skew(v_torque)) * J_WC;
     }
+  }
+}
+
+WrenchResistanceTerm::WrenchResistanceTerm(const Options& options) : options_(options) {
+  require_input(std::isfinite(options.friction) && options.friction > 0.0 && options.friction <= 2.0,
+                "wrench resistance: friction must be in (0, 2], got " + std::to_string(options.friction));
+  require_input(std::isfinite(options.force_cost) && options.force_cost > 0.0,
+                "wrench resistance: force_cost must be positive, got " + std::to_string(options.force_cost));
+  require_input(std::isfinite(options.torque) && options.torque >= 0.0,
+                "wrench resistance: torque must be >= 0, got " + std::to_string(options.torque));
+}
+
+void WrenchResistanceTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
+                                    Eigen::Ref<Eigen::MatrixXd>* jacobian) const {
+  constexpr int kEdges = 6;  // d = +x, -x, +y, -y, +z, -z
+  const Eigen::Vector3d com = input.object.centre_of_mass();
+  const double inverse_scale = 1.0 / input.object.length_scale();
+  const double mu = options_.friction;
+  const int n = static_cast<int>(input.contacts.size());
+  const int m = kEdges * n;
+  const int columns = input.hand.num_independent();
+  // G's columns, and with the Jacobian each column's derivative dW_j (6 x columns).
+  Eigen::MatrixXd G(6, m);
+  std::vector<Eigen::Matrix<double, 6, Eigen::Dynamic>> dW(jacobian ? m : 0);
+  Eigen::Matrix3Xd J_WC;
+  for (int i = 0; i < n; ++i) {
+    const LinkPoint& contact = input.contacts[i];
+    const Eigen::Vector3d x = input.data.X_WL[contact.link] * contact.p_L;
+    Eigen::Vector3d gradient;
+    Eigen::Matrix3d hessian;
+    input.object.signed_distance(x, &gradient, jacobian ? &hessian : nullptr);
+    const double gradient_norm = std::max(gradient.norm(), 1e-12);
+    const Eigen::Vector3d c = -gradient / gradient_norm;
+    const Eigen::Vector3d arm = (x - com) * inverse_scale;
+    Eigen::Matrix3Xd dc_dq, darm_dq;
+    if (jacobian) {
+      point_jacobian(input.hand, input.data, contact.link, contact.p_L, J_WC);
+      dc_dq = -(Eigen::Matrix3d::Identity() - c * c.transpose()) * hessian / gradient_norm * J_WC;
+      darm_dq = J_WC * inverse_scale;
+    }
+    for (int e = 0; e < kEdges; ++e) {
+      const Eigen::Vector3d d = (e % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector3d::Unit(e / 2);
+      const double cd = c.dot(d);
+      const Eigen::Vector3d edge = c + mu * (d - cd * c);
+      const int j = kEdges * i + e;
+      G.col(j) << edge, arm.cross(edge);
+      if (!jacobian) continue;
+      const Eigen::Matrix3d dedge_dc = Eigen::Matrix3d::Identity() - mu * (cd * Eigen::Matrix3d::Identity() +
+                                                                            c * d.transpose());
+      const Eigen::Matrix3Xd dedge_dq = dedge_dc * dc_dq;
+      dW[j].resize(6, columns);
+      dW[j].topRows<3>() = dedge_dq;
+      dW[j].bottomRows<3>() = -skew(edge) * darm_dq + skew(arm) * dedge_dq;
+    }
+  }
+  Eigen::MatrixXd H = G.transpose() * G;
+  H.diagonal().array() += options_.force_cost;
+  const double sqrt_cost = std::sqrt(options_.force_cost);
+  if (jacobian) jacobian->setZero();
+  for (int k = 0; k < num_targets(); ++k) {
+    Eigen::Matrix<double, 6, 1> target = Eigen::Matrix<double, 6, 1>::Zero();
+    target[k % 6 / 2 + (k >= 6 ? 3 : 0)] = (k % 2 == 0 ? 1.0 : -1.0) * (k >= 6 ? options_.torque : 1.0);
+    const NonnegativeQpResult forces = solve_nonnegative_qp(H, G.transpose() * target);
+    const Eigen::Matrix<double, 6, 1> wrench_error = G * forces.x - target;
+    const double force_norm = forces.x.norm();
+    r.segment<6>(7 * k) = wrench_error;
+    r[7 * k + 6] = sqrt_cost * force_norm;
+    if (!jacobian || forces.free.empty()) continue;
+    // With lambda fixed, then lambda's own motion on its free set F.
+    Eigen::Matrix<double, 6, Eigen::Dynamic> J_fixed = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, columns);
+    for (int j : forces.free) J_fixed += forces.x[j] * dW[j];
+    const int f = static_cast<int>(forces.free.size());
+    Eigen::MatrixXd H_free(f, f), rhs(f, columns), G_free(6, f);
+    for (int a = 0; a < f; ++a) {
+      const int j = forces.free[a];
+      G_free.col(a) = G.col(j);
+      for (int b = 0; b < f; ++b) H_free(a, b) = H(j, forces.free[b]);
+      rhs.row(a) = -wrench_error.transpose() * dW[j] - G.col(j).transpose() * J_fixed;
+    }
+    const Eigen::MatrixXd dforces_dq = H_free.llt().solve(rhs);
+    jacobian->middleRows<6>(7 * k) = J_fixed + G_free * dforces_dq;
+    Eigen::VectorXd forces_free(f);
+    for (int a = 0; a < f; ++a) forces_free[a] = forces.x[forces.free[a]];
+    jacobian->row(7 * k + 6) = sqrt_cost / force_norm * forces_free.transpose() * dforces_dq;
   }
 }
 

@@ -135,6 +135,7 @@ void register_options(py::module_& m) {
   auto weights = options_class<EnergyWeights>(m, "EnergyWeights", "Weights of the energy terms.");
   field(weights, "force_closure", &EnergyWeights::force_closure);
   field(weights, "force_closure_rank", &EnergyWeights::force_closure_rank);
+  field(weights, "wrench_resistance", &EnergyWeights::wrench_resistance);
   field(weights, "contact_distance", &EnergyWeights::contact_distance);
   field(weights, "hand_penetration", &EnergyWeights::hand_penetration);
   field(weights, "joint_limits", &EnergyWeights::joint_limits);

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <map>
+#include <numeric>
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
@@ -11,6 +12,7 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/energies/grasp_energy.h"
 #include "dexsynth/energies/hand_collision.h"
+#include "dexsynth/energies/nonnegative_qp.h"
 #include "dexsynth/energies/object_model_field.h"
 #include "test_support.h"
 
@@ -68,6 +70,7 @@ std::vector<std::shared_ptr<const EnergyTerm>> all_terms(const HandModel& model,
   const PalmFrame palm = estimate_palm_frame(model);
   return {std::make_shared<ForceClosureTerm>(),
           std::make_shared<ForceClosureRankTerm>(10.0),  // above every eigenvalue here: all six rows active
+          std::make_shared<WrenchResistanceTerm>(),
           std::make_shared<ContactDistanceTerm>(),
           std::shared_ptr<const EnergyTerm>(HandPenetrationTerm::from_point_cloud(model, 0.002)),
           std::make_shared<JointLimitTerm>(),
@@ -296,6 +299,99 @@ TEST(ForceClosureRank, ClosedFormsForTetrahedraAndCollinearContacts) {
     EXPECT_NEAR(r.maxCoeff(), 0.01, 1e-12);  // the zero eigenvalue
     EXPECT_NEAR(force_closure(model, sphere, world_contacts(model, opposite)), 0.0, 1e-24);
   }
+}
+
+// Against an independent solution: every subset of free variables solved as an equality-constrained
+// problem, the best feasible one kept (the optimum of a strictly convex QP is one of them).
+TEST(NonnegativeQp, MatchesTheBestOfEveryActiveSetAndMeetsKkt) {
+  Random random(5);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 1 + static_cast<int>(random.index(8));
+    Eigen::MatrixXd A(n + 2, n);
+    for (int i = 0; i < A.size(); ++i) A.data()[i] = random.uniform(-1.0, 1.0);
+    Eigen::MatrixXd H = A.transpose() * A;
+    H.diagonal().array() += 0.01;
+    Eigen::VectorXd g(n);
+    for (int i = 0; i < n; ++i) g[i] = random.uniform(-1.0, 1.0);
+    const auto objective = [&](const Eigen::VectorXd& x) { return 0.5 * x.dot(H * x) - g.dot(x); };
+    double best = 0.0;  // x = 0
+    for (int mask = 1; mask < (1 << n); ++mask) {
+      std::vector<int> set;
+      for (int j = 0; j < n; ++j)
+        if (mask & (1 << j)) set.push_back(j);
+      Eigen::MatrixXd H_set(set.size(), set.size());
+      Eigen::VectorXd g_set(set.size());
+      for (size_t a = 0; a < set.size(); ++a) {
+        g_set[a] = g[set[a]];
+        for (size_t b = 0; b < set.size(); ++b) H_set(a, b) = H(set[a], set[b]);
+      }
+      const Eigen::VectorXd z = H_set.ldlt().solve(g_set);
+      if (z.minCoeff() < 0.0) continue;
+      Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+      for (size_t a = 0; a < set.size(); ++a) x[set[a]] = z[a];
+      best = std::min(best, objective(x));
+    }
+    const NonnegativeQpResult result = solve_nonnegative_qp(H, g);
+    ASSERT_TRUE(result.converged);
+    EXPECT_GE(result.x.minCoeff(), 0.0);
+    EXPECT_NEAR(objective(result.x), best, 1e-12 * (1.0 + std::abs(best))) << "trial " << trial;
+    const Eigen::VectorXd gradient = H * result.x - g;
+    for (int j = 0; j < n; ++j) {
+      EXPECT_GE(gradient[j], -1e-10);                           // no descent into the orthant
+      EXPECT_NEAR(result.x[j] * gradient[j], 0.0, 1e-10);  // complementarity
+    }
+  }
+}
+
+/// Per-target energies E_k = ||r_k||^2 (7 residuals a target) of the wrench term.
+std::vector<double> wrench_energies(const HandModel& model, const ObjectField& object,
+                                    const std::vector<LinkPoint>& contacts,
+                                    const WrenchResistanceTerm& term) {
+  HandData data(model);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(model.num_independent());
+  forward_kinematics(model, data, model.full_from_independent(q));
+  Eigen::VectorXd r(term.num_residuals(model, static_cast<int>(contacts.size())));
+  term.evaluate(TermInput{model, data, q, object, contacts}, r, nullptr);
+  std::vector<double> energies;
+  for (int k = 0; k < term.num_targets(); ++k) energies.push_back(r.segment<7>(7 * k).squaredNorm());
+  return energies;
+}
+
+// Closed forms for two opposite contacts on a sphere (length scale = radius) along x. The push along +x is
+// met by the contact whose inward normal is +x: its six edges all have unit x-component, so by symmetry
+// each carries S / 6 and E = min_S (S - 1)^2 + eps S^2 / 6 = (eps / 6) / (1 + eps / 6). No edge has a
+// torque about the contacts' line, so twists about x are not resisted at all: E = torque^2.
+TEST(WrenchResistance, ClosedFormsForTwoOpposedContacts) {
+  const HandModel& model = hand("demo");
+  const Eigen::Vector3d centre(0.3, -0.2, 0.5);
+  const SphereField sphere(centre, 0.05);
+  const std::vector<LinkPoint> opposite = world_contacts(
+      model, {centre + Eigen::Vector3d(0.05, 0, 0), centre - Eigen::Vector3d(0.05, 0, 0)});
+  for (const double cost : {0.1, 1.0}) {
+    WrenchResistanceTerm::Options options;
+    options.force_cost = cost;
+    options.torque = 0.7;
+    const std::vector<double> energies = wrench_energies(model, sphere, opposite, WrenchResistanceTerm(options));
+    ASSERT_EQ(energies.size(), 12u);
+    const double push = (cost / 6.0) / (1.0 + cost / 6.0);
+    EXPECT_NEAR(energies[0], push, 1e-12);  // +x force
+    EXPECT_NEAR(energies[1], push, 1e-12);  // -x force, by the other contact
+    EXPECT_NEAR(energies[6], 0.49, 1e-12);  // +x torque
+    EXPECT_NEAR(energies[7], 0.49, 1e-12);  // -x torque
+    // A push along y needs friction: more force than along the normals, so a higher price.
+    EXPECT_GT(energies[2], push);
+  }
+  // A regular tetrahedron resists every push and twist better than the opposed pair.
+  std::vector<Eigen::Vector3d> tetrahedron;
+  for (const Eigen::Vector3d& v : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1, -1, -1),
+                                   Eigen::Vector3d(-1, 1, -1), Eigen::Vector3d(-1, -1, 1)})
+    tetrahedron.push_back(centre + 0.05 * v.normalized());
+  const WrenchResistanceTerm term;
+  const std::vector<double> pair = wrench_energies(model, sphere, opposite, term);
+  const std::vector<double> four = wrench_energies(model, sphere, world_contacts(model, tetrahedron), term);
+  EXPECT_LT(std::accumulate(four.begin(), four.end(), 0.0), std::accumulate(pair.begin(), pair.end(), 0.0));
+  EXPECT_THROW(WrenchResistanceTerm({.friction = 0.0}), InputError);
+  EXPECT_THROW(WrenchResistanceTerm({.force_cost = 0.0}), InputError);
 }
 
 TEST(HandCollision, DepthsAndPairsOnTheDemoHand) {

@@ -39,6 +39,7 @@ struct ContactCandidates {
 struct EnergyWeights {
   double force_closure = 1.0;
   double force_closure_rank = 0.0;  ///< DFC's rank term (ForceClosureRankTerm); 0 leaves it out
+  double wrench_resistance = 0.0;   ///< WrenchResistanceTerm; 0 leaves it out
   double contact_distance = 1e5;
   double hand_penetration = 1e5;
   double joint_limits = 1e2;

@@ -68,6 +68,36 @@ class ForceClosureRankTerm final : public EnergyTerm {
   double threshold_;
 };
 
+/// Wrench resistance (after BODex): how cheaply contact forces inside friction cones resist each of a set
+/// of target wrenches. Per target w_k (unit forces along +-x, +-y, +-z at the centre of mass and, with
+/// `torque` > 0, torques of that size in the scaled units of the force-closure term about the same axes):
+///   E_k = min over lambda >= 0 of ||G lambda - w_k||^2 + force_cost ||lambda||^2,
+/// where the columns of G are the wrenches [e; a x e] of each contact's cone edges e = c + friction P d
+/// (c the inward unit normal, P = I - c c^T, d = +-x, +-y, +-z: six edges inside the cone, smooth in c) and
+/// a = (x - com) / L. Residuals per target: the 6 of G lambda* - w_k and sqrt(force_cost) |lambda*|, so
+/// ||r||^2 = sum_k E_k. Where DFC's ||G c||^2 asks only that unit normal forces balance, this asks that the
+/// grasp resist pushes and twists with small forces. The Jacobian differentiates lambda* on its free set
+/// (H_FF dlambda_F = dg_F - dH_FF lambda_F), so it is that of the residuals themselves.
+class WrenchResistanceTerm final : public EnergyTerm {
+ public:
+  struct Options {
+    double friction = 0.5;    ///< of the cone edges (below the strict test's 0.6: the edges lie inside)
+    double force_cost = 0.1;  ///< price of force: without it any force-closure grasp costs zero
+    double torque = 0.5;      ///< size of the target torques (scaled units; 0: forces only)
+  };
+  WrenchResistanceTerm() : WrenchResistanceTerm(Options{}) {}
+  explicit WrenchResistanceTerm(const Options& options);
+  std::string name() const override { return "wrench_resistance"; }
+  int num_residuals(const HandModel&, int) const override { return 7 * num_targets(); }
+  void evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
+                Eigen::Ref<Eigen::MatrixXd>* jacobian) const override;
+  int num_targets() const { return options_.torque > 0.0 ? 12 : 6; }
+  const Options& options() const { return options_; }
+
+ private:
+  Options options_;
+};
+
 /// Contact distance: r_i = phi(x_i), the signed distance of each contact point to the surface.
 class ContactDistanceTerm final : public EnergyTerm {
  public:
