@@ -41,6 +41,7 @@ class EnergyWeights:
     """Weights of the energy terms."""
     force_closure: float  # default 1.0
     force_closure_rank: float  # default 0.0
+    wrench_resistance: float  # default 0.0
     contact_distance: float  # default 100000.0
     hand_penetration: float  # default 100000.0
     joint_limits: float  # default 100.0
@@ -48,7 +49,7 @@ class EnergyWeights:
     table: float  # default 100000.0
     self_penetration: float  # default 100000.0
     object_in_hand: float  # default 100000.0
-    def __init__(self, *, force_closure: float = ..., force_closure_rank: float = ..., contact_distance: float = ..., hand_penetration: float = ..., joint_limits: float = ..., palm_orientation: float = ..., table: float = ..., self_penetration: float = ..., object_in_hand: float = ...) -> None: ...
+    def __init__(self, *, force_closure: float = ..., force_closure_rank: float = ..., wrench_resistance: float = ..., contact_distance: float = ..., hand_penetration: float = ..., joint_limits: float = ..., palm_orientation: float = ..., table: float = ..., self_penetration: float = ..., object_in_hand: float = ...) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...
 
 class ExplorerOptions:
