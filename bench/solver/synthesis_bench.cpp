@@ -22,7 +22,8 @@ double median(std::vector<double> values) {
 
 void run(benchmark::State& state, const std::string& hand_path, RefinementSolver solver,
          const std::string& algorithm, int explore_steps, bool link_penetration = false,
-         IpoptLinearSolver linear_solver = IpoptLinearSolver::kDenseLdl, int threads = 1) {
+         IpoptLinearSolver linear_solver = IpoptLinearSolver::kDenseLdl, int threads = 1,
+         double wrench_resistance = 0.0) {
   const AppleScene& s = scene(hand_path);
   SynthesisOptions options;
   options.num_grasps = 16;
@@ -32,6 +33,7 @@ void run(benchmark::State& state, const std::string& hand_path, RefinementSolver
   options.nlopt.algorithm = algorithm;
   options.explorer.steps = explore_steps;
   options.link_penetration = link_penetration;
+  options.weights.wrench_resistance = wrench_resistance;  // explicit: the rows compare with and without
   std::vector<double> energy, distance, penetration, polish_ms, iterations;
   std::uint64_t seed = 0;
   for (auto _ : state) {
@@ -63,6 +65,9 @@ BENCHMARK_CAPTURE(run, allegro_slsqp, kAllegro, RefinementSolver::kNlopt, "LD_SL
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, allegro_slsqp_link_penetration, kAllegro, RefinementSolver::kNlopt, "LD_SLSQP", 200,
                   true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, allegro_slsqp_link_penetration_wrench, kAllegro, RefinementSolver::kNlopt, "LD_SLSQP",
+                  200, true, IpoptLinearSolver::kDenseLdl, 1, 10.0)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, allegro_lbfgs, kAllegro, RefinementSolver::kNlopt, "LD_LBFGS", 200)
     ->Unit(benchmark::kMillisecond);
@@ -109,6 +114,9 @@ BENCHMARK_CAPTURE(run, leap_slsqp, "leap_hand/leap_hand_right.urdf", RefinementS
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_slsqp_link_penetration, "leap_hand/leap_hand_right.urdf",
                   RefinementSolver::kNlopt, "LD_SLSQP", 200, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, leap_slsqp_link_penetration_wrench, "leap_hand/leap_hand_right.urdf",
+                  RefinementSolver::kNlopt, "LD_SLSQP", 200, true, IpoptLinearSolver::kDenseLdl, 1, 10.0)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_ipopt, "leap_hand/leap_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
     ->Unit(benchmark::kMillisecond)
