@@ -35,23 +35,15 @@ ClosingPoses closing_poses(const HandModel& hand, const ObjectField& field, cons
 
   Eigen::Matrix3Xd J_WP;
   const int rows = static_cast<int>(contacts.size());
-  // Three rows a contact: its normal offset, and its motion along the surface weighted kTangential, so that
-  // where the normal motion is blocked (a joint at its limit) the fit does not slide the contact far along
-  // a curved surface, off it, to win a little normal motion elsewhere.
-  constexpr double kTangential = 0.3;
-  Eigen::MatrixXd J(3 * rows, fingers);
-  Eigen::VectorXd residual(3 * rows), normal_error(rows);
+  Eigen::MatrixXd J(rows, fingers);
+  Eigen::VectorXd residual(rows);
   auto evaluate = [&](const Eigen::VectorXd& q_ind, double offset) {
     forward_kinematics(hand, data, hand.full_from_independent(q_ind));
     for (int c = 0; c < rows; ++c) {
       const Eigen::Vector3d p_W = data.X_WL[contacts[c].link] * contacts[c].p_L;
-      const Eigen::Matrix3d along = normal_W[c] * normal_W[c].transpose();
-      const Eigen::Matrix3d weight = along + kTangential * (Eigen::Matrix3d::Identity() - along);
-      const Eigen::Vector3d motion = p_W - p_grasp_W[c] - offset * normal_W[c];
-      normal_error[c] = normal_W[c].dot(motion);
-      residual.segment<3>(3 * c) = weight * motion;
+      residual[c] = normal_W[c].dot(p_W - p_grasp_W[c]) - offset;
       point_jacobian(hand, data, contacts[c].link, contacts[c].p_L, J_WP);
-      J.middleRows<3>(3 * c) = weight * J_WP.rightCols(fingers);
+      J.row(c) = normal_W[c].transpose() * J_WP.rightCols(fingers);
     }
   };
   // Projected Gauss-Newton from the grasp: the base stays where the grasp put it, the fingers within their
@@ -61,31 +53,14 @@ ClosingPoses closing_poses(const HandModel& hand, const ObjectField& field, cons
     if (rows == 0) return 0.0;
     for (int iteration = 0; iteration < options.iterations; ++iteration) {
       evaluate(q, offset);
-      // A joint at a limit that the step would push past is held and the step solved again without it:
-      // clamping it after the step instead could move a contact the wrong way (seen on Inspire's thumb).
-      std::vector<bool> held(fingers, false);
-      Eigen::VectorXd step;
-      for (int pass = 0; pass <= fingers; ++pass) {
-        Eigen::MatrixXd J_free = J;
-        for (int k = 0; k < fingers; ++k)
-          if (held[k]) J_free.col(k).setZero();
-        Eigen::MatrixXd JtJ = J_free.transpose() * J_free;
-        const double scale = std::max(JtJ.diagonal().maxCoeff(), 1e-12);
-        JtJ.diagonal().array() += options.damping * scale;
-        step = JtJ.ldlt().solve(-J_free.transpose() * residual);
-        bool changed = false;
-        for (int k = 0; k < fingers; ++k) {
-          const int j = HandModel::kNumVirtual + k;
-          if (held[k] || (q[j] + step[k] <= upper[j] && q[j] + step[k] >= lower[j])) continue;
-          const bool at_limit = step[k] > 0 ? q[j] >= upper[j] : q[j] <= lower[j];
-          if (at_limit) held[k] = changed = true;
-        }
-        if (!changed) break;
-      }
+      Eigen::MatrixXd JtJ = J.transpose() * J;
+      const double scale = std::max(JtJ.diagonal().maxCoeff(), 1e-12);
+      JtJ.diagonal().array() += options.damping * scale;
+      const Eigen::VectorXd step = JtJ.ldlt().solve(-J.transpose() * residual);
       q.tail(fingers) = (q.tail(fingers) + step).cwiseMax(lower.tail(fingers)).cwiseMin(upper.tail(fingers));
     }
     evaluate(q, offset);
-    return normal_error.cwiseAbs().maxCoeff();
+    return residual.cwiseAbs().maxCoeff();
   };
   ClosingPoses poses;
   Eigen::VectorXd q_pregrasp, q_squeeze;
