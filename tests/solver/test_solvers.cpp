@@ -79,7 +79,7 @@ TEST(Ipopt, GaussNewtonRefinementLowersTheEnergy) {
             << summary.seconds << " s, energy " << summary.initial_energy << " -> " << summary.final_energy
             << "\n";
   EXPECT_LT(summary.final_energy, 0.2 * summary.initial_energy);
-  EXPECT_EQ(summary.final_terms.size(), 4u);
+  EXPECT_EQ(summary.final_terms.size(), static_cast<size_t>(f.energy.num_terms()));
   for (int i = 0; i < summary.q.size(); ++i) {
     EXPECT_GE(summary.q[i], problem.lower()[i]);
     EXPECT_LE(summary.q[i], problem.upper()[i]);

@@ -101,6 +101,9 @@ TEST(Synthesis, RankTermJoinsTheEnergyWithItsWeight) {
   SynthesisOptions options;
   options.num_grasps = 16;
   options.seed = 11;
+  // Without the wrench term, as DexGraspNet: with it every final contact set here is of full rank, and the
+  // rank term is zero at every grasp (measured: 0 of 16), which would leave the comparison below empty.
+  options.weights.wrench_resistance = 0.0;
   const SynthesisResult without = synthesize(hand, object, options);
   EXPECT_EQ(std::count(without.term_names.begin(), without.term_names.end(), "force_closure_rank"), 0);
   options.weights.force_closure_rank = 1e3;

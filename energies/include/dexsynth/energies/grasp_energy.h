@@ -39,7 +39,7 @@ struct ContactCandidates {
 struct EnergyWeights {
   double force_closure = 1.0;
   double force_closure_rank = 0.0;  ///< DFC's rank term (ForceClosureRankTerm); 0 leaves it out
-  double wrench_resistance = 0.0;   ///< WrenchResistanceTerm; 0 leaves it out
+  double wrench_resistance = 10.0;  ///< WrenchResistanceTerm (docs/SYNTHESIS.md: firmer under strict); 0 leaves it out
   double contact_distance = 1e5;
   double hand_penetration = 1e5;
   double joint_limits = 1e2;
@@ -55,7 +55,8 @@ class GraspEnergy {
 
   /// Adds a term; its energy enters as weight * ||r||^2.
   void add(std::shared_ptr<const EnergyTerm> term, double weight);
-  /// The default terms: force closure, contact distance, hand penetration (point cloud), joint limits.
+  /// The default terms: force closure, wrench resistance (unless its weight is 0), contact distance, hand
+  /// penetration (point cloud), joint limits.
   static GraspEnergy with_default_terms(const HandModel& hand, const ObjectField& object,
                                         const EnergyWeights& weights = {});
 
