@@ -131,8 +131,8 @@ void WrenchResistanceTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Ve
       const int j = kEdges * i + e;
       G.col(j) << edge, arm.cross(edge);
       if (!jacobian) continue;
-      const Eigen::Matrix3d dedge_dc = Eigen::Matrix3d::Identity() - mu * (cd * Eigen::Matrix3d::Identity() +
-                                                                            c * d.transpose());
+      const Eigen::Matrix3d dedge_dc =
+          Eigen::Matrix3d::Identity() - mu * (cd * Eigen::Matrix3d::Identity() + c * d.transpose());
       const Eigen::Matrix3Xd dedge_dq = dedge_dc * dc_dq;
       dW[j].resize(6, columns);
       dW[j].topRows<3>() = dedge_dq;
@@ -153,7 +153,8 @@ void WrenchResistanceTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Ve
     r[7 * k + 6] = sqrt_cost * force_norm;
     if (!jacobian || forces.free.empty()) continue;
     // With lambda fixed, then lambda's own motion on its free set F.
-    Eigen::Matrix<double, 6, Eigen::Dynamic> J_fixed = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, columns);
+    Eigen::Matrix<double, 6, Eigen::Dynamic> J_fixed =
+        Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, columns);
     for (int j : forces.free) J_fixed += forces.x[j] * dW[j];
     const int f = static_cast<int>(forces.free.size());
     Eigen::MatrixXd H_free(f, f), rhs(f, columns), G_free(6, f);

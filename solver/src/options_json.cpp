@@ -72,23 +72,18 @@ Eigen::Vector3d read_vector(const json& j, const char* key, const std::string& w
 }
 
 json weights_json(const EnergyWeights& o) {
-  const auto& [force_closure, force_closure_rank, wrench_resistance, contact_distance, hand_penetration, joint_limits,
-               palm_orientation, table, self_penetration, object_in_hand] = o;
-  return {{"force_closure", force_closure},
-          {"force_closure_rank", force_closure_rank},
-          {"wrench_resistance", wrench_resistance},
-          {"contact_distance", contact_distance},
-          {"hand_penetration", hand_penetration},
-          {"joint_limits", joint_limits},
-          {"palm_orientation", palm_orientation},
-          {"table", table},
-          {"self_penetration", self_penetration},
-          {"object_in_hand", object_in_hand}};
+  const auto& [force_closure, force_closure_rank, wrench_resistance, contact_distance, hand_penetration,
+               joint_limits, palm_orientation, table, self_penetration, object_in_hand] = o;
+  return {{"force_closure", force_closure},         {"force_closure_rank", force_closure_rank},
+          {"wrench_resistance", wrench_resistance}, {"contact_distance", contact_distance},
+          {"hand_penetration", hand_penetration},   {"joint_limits", joint_limits},
+          {"palm_orientation", palm_orientation},   {"table", table},
+          {"self_penetration", self_penetration},   {"object_in_hand", object_in_hand}};
 }
 
 void read_weights(const json& j, EnergyWeights& o, const std::string& w) {
-  auto& [force_closure, force_closure_rank, wrench_resistance, contact_distance, hand_penetration, joint_limits,
-         palm_orientation, table, self_penetration, object_in_hand] = o;
+  auto& [force_closure, force_closure_rank, wrench_resistance, contact_distance, hand_penetration,
+         joint_limits, palm_orientation, table, self_penetration, object_in_hand] = o;
   read(j, "force_closure", force_closure, w);
   read(j, "force_closure_rank", force_closure_rank, w);
   read(j, "wrench_resistance", wrench_resistance, w);

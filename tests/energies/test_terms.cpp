@@ -337,7 +337,7 @@ TEST(NonnegativeQp, MatchesTheBestOfEveryActiveSetAndMeetsKkt) {
     EXPECT_NEAR(objective(result.x), best, 1e-12 * (1.0 + std::abs(best))) << "trial " << trial;
     const Eigen::VectorXd gradient = H * result.x - g;
     for (int j = 0; j < n; ++j) {
-      EXPECT_GE(gradient[j], -1e-10);                           // no descent into the orthant
+      EXPECT_GE(gradient[j], -1e-10);                      // no descent into the orthant
       EXPECT_NEAR(result.x[j] * gradient[j], 0.0, 1e-10);  // complementarity
     }
   }
@@ -365,13 +365,14 @@ TEST(WrenchResistance, ClosedFormsForTwoOpposedContacts) {
   const HandModel& model = hand("demo");
   const Eigen::Vector3d centre(0.3, -0.2, 0.5);
   const SphereField sphere(centre, 0.05);
-  const std::vector<LinkPoint> opposite = world_contacts(
-      model, {centre + Eigen::Vector3d(0.05, 0, 0), centre - Eigen::Vector3d(0.05, 0, 0)});
+  const std::vector<LinkPoint> opposite =
+      world_contacts(model, {centre + Eigen::Vector3d(0.05, 0, 0), centre - Eigen::Vector3d(0.05, 0, 0)});
   for (const double cost : {0.1, 1.0}) {
     WrenchResistanceTerm::Options options;
     options.force_cost = cost;
     options.torque = 0.7;
-    const std::vector<double> energies = wrench_energies(model, sphere, opposite, WrenchResistanceTerm(options));
+    const std::vector<double> energies =
+        wrench_energies(model, sphere, opposite, WrenchResistanceTerm(options));
     ASSERT_EQ(energies.size(), 12u);
     const double push = (cost / 6.0) / (1.0 + cost / 6.0);
     EXPECT_NEAR(energies[0], push, 1e-12);  // +x force
