@@ -105,7 +105,7 @@ void add_build_command(CLI::App* dataset) {
     options.chunk_size = b->chunk_size;
     options.seed = b->seed;
     options.distance = b->synthesis.distance;
-    options.solid_with_pieces = b->synthesis.solid == "mesh+pieces";
+    options.solid_with_pieces = b->synthesis.solid_with_pieces();
     options.synthesis = make_synthesis_options(b->synthesis);
     bool under_mpi = false;  // resolve_shard below: a malformed --shard is a usage error
     options.shard = resolve_shard(b->shard, under_mpi);

@@ -234,7 +234,7 @@ void add_refine_command(CLI::App& app) {
     const LoadedInputs loaded = load_inputs(hand, args->in, args->object_cloud);
     require_input(!loaded.inputs.empty(), "--in '" + args->in + "': holds no inputs");
     const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
-                                                         {}, args->synthesis.solid == "mesh+pieces");
+                                                         {}, args->synthesis.solid_with_pieces());
 
     dro::RefineResult result;
     std::vector<int> input_index;

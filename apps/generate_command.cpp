@@ -52,7 +52,7 @@ void add_generate_command(CLI::App& app) {
     options.seed = args->seed;
     // An unwritable output failed above, before any file was read, not after the run.
     const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
-                                                         {}, args->synthesis.solid == "mesh+pieces");
+                                                         {}, args->synthesis.solid_with_pieces());
 
     ProgressLine progress("generate", "grasps", show_progress(args->quiet, false));
     const SynthesisResult result =

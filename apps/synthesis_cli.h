@@ -21,6 +21,9 @@ struct SynthesisArgs {
   double pregrasp_distance = ClosingPoseOptions{}.pregrasp_distance;
   double squeeze_distance = ClosingPoseOptions{}.squeeze_distance;
   std::vector<std::string> ipopt_options, nlopt_options, weights;
+
+  /// --solid mesh+pieces: grasps made against the mesh united with its convex pieces.
+  bool solid_with_pieces() const { return solid == "mesh+pieces"; }
 };
 
 /// Registers --solver, --palm-direction, --palm-cone, --table, --threads, --explore-steps, --candidates,
