@@ -8,6 +8,7 @@ target_compile_definitions(dexsynth_bench_support INTERFACE
 target_link_libraries(dexsynth_bench_support INTERFACE benchmark::benchmark dexsynth_warnings)
 
 add_subdirectory(geometry)
+add_subdirectory(energies)
 add_subdirectory(kinematics)
 add_subdirectory(solver)
 add_subdirectory(dro)

@@ -4,11 +4,12 @@
 #include <cmath>
 #include <optional>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
-#include "dexsynth/energies/nonnegative_qp.h"
+#include "dexsynth/energies/nonnegative_least_squares.h"
 
 namespace dexsynth {
 namespace {
@@ -102,12 +103,14 @@ void WrenchResistanceTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Ve
   const Eigen::Vector3d com = input.object.centre_of_mass();
   const double inverse_scale = 1.0 / input.object.length_scale();
   const double mu = options_.friction;
+  const double cost = options_.force_cost;
   const int n = static_cast<int>(input.contacts.size());
   const int m = kEdges * n;
   const int columns = input.hand.num_independent();
-  // G's columns, and with the Jacobian each column's derivative dW_j (6 x columns).
-  Eigen::MatrixXd G(6, m);
-  std::vector<Eigen::Matrix<double, 6, Eigen::Dynamic>> dW(jacobian ? m : 0);
+  WrenchMatrix G(6, m);
+  // Per contact: the inward normal, the arm and, with the Jacobian, their derivatives (3 x columns each).
+  std::vector<Eigen::Vector3d> normals(n), arms(n);
+  std::vector<Eigen::Matrix3Xd> dc_dq(jacobian ? n : 0), darm_dq(jacobian ? n : 0);
   Eigen::Matrix3Xd J_WC;
   for (int i = 0; i < n; ++i) {
     const LinkPoint& contact = input.contacts[i];
@@ -117,58 +120,50 @@ void WrenchResistanceTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Ve
     input.object.signed_distance(x, &gradient, jacobian ? &hessian : nullptr);
     const double gradient_norm = std::max(gradient.norm(), 1e-12);
     const Eigen::Vector3d c = -gradient / gradient_norm;
-    const Eigen::Vector3d arm = (x - com) * inverse_scale;
-    Eigen::Matrix3Xd dc_dq, darm_dq;
+    normals[i] = c;
+    arms[i] = (x - com) * inverse_scale;
     if (jacobian) {
       point_jacobian(input.hand, input.data, contact.link, contact.p_L, J_WC);
-      dc_dq = -(Eigen::Matrix3d::Identity() - c * c.transpose()) * hessian / gradient_norm * J_WC;
-      darm_dq = J_WC * inverse_scale;
+      dc_dq[i] = -(Eigen::Matrix3d::Identity() - c * c.transpose()) * hessian / gradient_norm * J_WC;
+      darm_dq[i] = J_WC * inverse_scale;
     }
     for (int e = 0; e < kEdges; ++e) {
       const Eigen::Vector3d d = (e % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector3d::Unit(e / 2);
-      const double cd = c.dot(d);
-      const Eigen::Vector3d edge = c + mu * (d - cd * c);
-      const int j = kEdges * i + e;
-      G.col(j) << edge, arm.cross(edge);
-      if (!jacobian) continue;
-      const Eigen::Matrix3d dedge_dc =
-          Eigen::Matrix3d::Identity() - mu * (cd * Eigen::Matrix3d::Identity() + c * d.transpose());
-      const Eigen::Matrix3Xd dedge_dq = dedge_dc * dc_dq;
-      dW[j].resize(6, columns);
-      dW[j].topRows<3>() = dedge_dq;
-      dW[j].bottomRows<3>() = -skew(edge) * darm_dq + skew(arm) * dedge_dq;
+      const Eigen::Vector3d edge = c + mu * (d - c.dot(d) * c);
+      G.col(kEdges * i + e) << edge, arms[i].cross(edge);
     }
   }
-  Eigen::MatrixXd H = G.transpose() * G;
-  H.diagonal().array() += options_.force_cost;
-  const double sqrt_cost = std::sqrt(options_.force_cost);
+  // dW_j (6 x columns, stacked) of the columns some target's forces use, made when first needed.
+  Eigen::MatrixXd dW(jacobian ? 6 * m : 0, columns);
+  std::vector<bool> have_dW(jacobian ? m : 0, false);
+  const auto column_jacobian = [&](int j) {
+    if (!have_dW[j]) {
+      const int i = j / kEdges, e = j % kEdges;
+      const Eigen::Vector3d d = (e % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector3d::Unit(e / 2);
+      const Eigen::Vector3d& c = normals[i];
+      const Eigen::Vector3d edge = G.col(j).head<3>();
+      const Eigen::Matrix3d dedge_dc =
+          Eigen::Matrix3d::Identity() - mu * (c.dot(d) * Eigen::Matrix3d::Identity() + c * d.transpose());
+      const Eigen::Matrix3Xd dedge_dq = dedge_dc * dc_dq[i];
+      dW.middleRows<3>(6 * j) = dedge_dq;
+      dW.middleRows<3>(6 * j + 3) = -skew(edge) * darm_dq[i] + skew(arms[i]) * dedge_dq;
+      have_dW[j] = true;
+    }
+    return dW.middleRows<6>(6 * j);
+  };
+  const double sqrt_cost = std::sqrt(cost);
   if (jacobian) jacobian->setZero();
   for (int k = 0; k < num_targets(); ++k) {
-    Eigen::Matrix<double, 6, 1> target = Eigen::Matrix<double, 6, 1>::Zero();
+    Wrench target = Wrench::Zero();
     target[k % 6 / 2 + (k >= 6 ? 3 : 0)] = (k % 2 == 0 ? 1.0 : -1.0) * (k >= 6 ? options_.torque : 1.0);
-    const NonnegativeQpResult forces = solve_nonnegative_qp(H, G.transpose() * target);
-    const Eigen::Matrix<double, 6, 1> wrench_error = G * forces.x - target;
-    const double force_norm = forces.x.norm();
-    r.segment<6>(7 * k) = wrench_error;
-    r[7 * k + 6] = sqrt_cost * force_norm;
-    if (!jacobian || forces.free.empty()) continue;
-    // With lambda fixed, then lambda's own motion on its free set F.
-    Eigen::Matrix<double, 6, Eigen::Dynamic> J_fixed =
-        Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, columns);
-    for (int j : forces.free) J_fixed += forces.x[j] * dW[j];
-    const int f = static_cast<int>(forces.free.size());
-    Eigen::MatrixXd H_free(f, f), rhs(f, columns), G_free(6, f);
-    for (int a = 0; a < f; ++a) {
-      const int j = forces.free[a];
-      G_free.col(a) = G.col(j);
-      for (int b = 0; b < f; ++b) H_free(a, b) = H(j, forces.free[b]);
-      rhs.row(a) = -wrench_error.transpose() * dW[j] - G.col(j).transpose() * J_fixed;
-    }
-    const Eigen::MatrixXd dforces_dq = H_free.llt().solve(rhs);
-    jacobian->middleRows<6>(7 * k) = J_fixed + G_free * dforces_dq;
-    Eigen::VectorXd forces_free(f);
-    for (int a = 0; a < f; ++a) forces_free[a] = forces.x[forces.free[a]];
-    jacobian->row(7 * k + 6) = sqrt_cost / force_norm * forces_free.transpose() * dforces_dq;
+    const NonnegativeLeastSquaresResult forces = solve_nonnegative_least_squares(G, target, cost);
+    r.segment<6>(7 * k) = G * forces.x - target;
+    r[7 * k + 6] = sqrt_cost * forces.x.norm();
+    if (!jacobian) continue;
+    // The forces held at lambda*: E_k is a minimum over lambda, so its gradient is that of
+    // ||G lambda - w||^2 at fixed lambda (envelope theorem), and these rows give it exactly through J^T r.
+    // The force row has no q at fixed lambda.
+    for (int j : forces.free) jacobian->middleRows<6>(7 * k) += forces.x[j] * column_jacobian(j);
   }
 }
 

@@ -22,6 +22,10 @@ void GraspProblem::set_bounds(const Eigen::VectorXd& lower, const Eigen::VectorX
 
 void GraspProblem::add_constraint(ResidualConstraint constraint) {
   require_input(constraint.term != nullptr, "problem constraint: null term");
+  require_input(constraint.term->jacobian_rows_exact(),
+                "problem constraint '" + constraint.term->name() +
+                    "': its Jacobian gives the energy's gradient, not each residual's, so it cannot be a "
+                    "constraint");
   require_input(constraint.lower <= constraint.upper,
                 "problem constraint '" + constraint.term->name() + "': lower > upper");
   constraints_.push_back(std::move(constraint));

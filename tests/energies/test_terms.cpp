@@ -1,7 +1,9 @@
 // Energy terms: analytic Jacobians against central differences on every shared hand near objects,
 // force closure closed forms, the palm frame, ranking.
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <numeric>
 
@@ -12,7 +14,7 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/energies/grasp_energy.h"
 #include "dexsynth/energies/hand_collision.h"
-#include "dexsynth/energies/nonnegative_qp.h"
+#include "dexsynth/energies/nonnegative_least_squares.h"
 #include "dexsynth/energies/object_model_field.h"
 #include "test_support.h"
 
@@ -101,7 +103,7 @@ std::map<std::string, double> worst_term_errors(const HandModel& model, const Ob
         choice.push_back(static_cast<int>(random.index(finger.size())));
       const std::vector<LinkPoint> contacts = candidates.select(choice);
       const int m = term->num_residuals(model, static_cast<int>(contacts.size()));
-      const auto residuals = [&](const Eigen::VectorXd& x) {
+      const auto term_residuals = [&](const Eigen::VectorXd& x) {
         HandData probe(model);
         forward_kinematics(model, probe, model.full_from_independent(x));
         Eigen::VectorXd r(m);
@@ -110,10 +112,18 @@ std::map<std::string, double> worst_term_errors(const HandModel& model, const Ob
       };
       forward_kinematics(model, data, model.full_from_independent(q));
       Eigen::VectorXd r(m);
-      Eigen::MatrixXd J(m, model.num_independent());
-      Eigen::Ref<Eigen::MatrixXd> J_ref = J;
+      Eigen::MatrixXd J_term(m, model.num_independent());
+      Eigen::Ref<Eigen::MatrixXd> J_ref = J_term;
       term->evaluate(TermInput{model, data, q, object, contacts}, r, &J_ref);
-      EXPECT_EQ(r, residuals(q)) << term->name() << ": residuals differ with and without the Jacobian";
+      EXPECT_EQ(r, term_residuals(q)) << term->name() << ": residuals differ with and without the Jacobian";
+      // A term whose Jacobian rows are not dr/dq promises the gradient 2 J^T r of ||r||^2: check that.
+      const bool rows = term->jacobian_rows_exact();
+      const std::function<Eigen::VectorXd(const Eigen::VectorXd&)> residuals =
+          rows ? std::function<Eigen::VectorXd(const Eigen::VectorXd&)>(term_residuals)
+               : [&](const Eigen::VectorXd& x) {
+                   return Eigen::VectorXd::Constant(1, term_residuals(x).squaredNorm());
+                 };
+      const Eigen::MatrixXd J = rows ? J_term : Eigen::MatrixXd(2.0 * r.transpose() * J_term);
       const DerivativeCheckResult check = check_derivatives(residuals, q, J, 1e-7);
       if (check.worst_relative_error > 1e-5) {
         const DerivativeCheckResult finer = check_derivatives(residuals, q, J, 2.5e-8);
@@ -301,18 +311,21 @@ TEST(ForceClosureRank, ClosedFormsForTetrahedraAndCollinearContacts) {
   }
 }
 
-// Against an independent solution: every subset of free variables solved as an equality-constrained
-// problem, the best feasible one kept (the optimum of a strictly convex QP is one of them).
-TEST(NonnegativeQp, MatchesTheBestOfEveryActiveSetAndMeetsKkt) {
+// Against an independent solution: the same programme as the QP 1/2 x^T H x - g^T x with H = G^T G + cost I
+// and g = G^T w, every subset of free variables solved as an equality-constrained problem in that form, the
+// best feasible one kept (the optimum of a strictly convex QP is one of them).
+TEST(NonnegativeLeastSquares, MatchesTheBestOfEveryActiveSetAndMeetsKkt) {
   Random random(5);
   for (int trial = 0; trial < 200; ++trial) {
-    const int n = 1 + static_cast<int>(random.index(8));
-    Eigen::MatrixXd A(n + 2, n);
-    for (int i = 0; i < A.size(); ++i) A.data()[i] = random.uniform(-1.0, 1.0);
-    Eigen::MatrixXd H = A.transpose() * A;
-    H.diagonal().array() += 0.01;
-    Eigen::VectorXd g(n);
-    for (int i = 0; i < n; ++i) g[i] = random.uniform(-1.0, 1.0);
+    const int n = 1 + static_cast<int>(random.index(10));
+    WrenchMatrix G(6, n);
+    for (int i = 0; i < G.size(); ++i) G.data()[i] = random.uniform(-1.0, 1.0);
+    Wrench w;
+    for (int i = 0; i < 6; ++i) w[i] = random.uniform(-1.0, 1.0);
+    const double cost = random.uniform(0.01, 1.0);
+    Eigen::MatrixXd H = G.transpose() * G;
+    H.diagonal().array() += cost;
+    const Eigen::VectorXd g = G.transpose() * w;
     const auto objective = [&](const Eigen::VectorXd& x) { return 0.5 * x.dot(H * x) - g.dot(x); };
     double best = 0.0;  // x = 0
     for (int mask = 1; mask < (1 << n); ++mask) {
@@ -331,15 +344,20 @@ TEST(NonnegativeQp, MatchesTheBestOfEveryActiveSetAndMeetsKkt) {
       for (size_t a = 0; a < set.size(); ++a) x[set[a]] = z[a];
       best = std::min(best, objective(x));
     }
-    const NonnegativeQpResult result = solve_nonnegative_qp(H, g);
+    const NonnegativeLeastSquaresResult result = solve_nonnegative_least_squares(G, w, cost);
     ASSERT_TRUE(result.converged);
     EXPECT_GE(result.x.minCoeff(), 0.0);
     EXPECT_NEAR(objective(result.x), best, 1e-12 * (1.0 + std::abs(best))) << "trial " << trial;
     const Eigen::VectorXd gradient = H * result.x - g;
+    Eigen::Matrix<double, 6, 6> gram = cost * Eigen::Matrix<double, 6, 6>::Identity();
     for (int j = 0; j < n; ++j) {
       EXPECT_GE(gradient[j], -1e-10);                      // no descent into the orthant
       EXPECT_NEAR(result.x[j] * gradient[j], 0.0, 1e-10);  // complementarity
+      const bool listed = std::find(result.free.begin(), result.free.end(), j) != result.free.end();
+      EXPECT_EQ(listed, result.x[j] > 0.0) << "trial " << trial << ", entry " << j;
+      if (listed) gram += G.col(j) * G.col(j).transpose();
     }
+    EXPECT_LT((result.free_gram - gram).norm(), 1e-12);
   }
 }
 

@@ -45,6 +45,20 @@ TEST(Ipopt, DerivativeCheckerFindsNoErrors) {
   EXPECT_EQ(report.derivative_test_errors, 0);
 }
 
+// The wrench term's Jacobian gives the energy's gradient only (its rows hold the forces fixed): as a
+// constraint its rows would be wrong, so the problem refuses it.
+TEST(Problem, RefusesAConstraintWhoseJacobianRowsAreNotExact) {
+  Fixture f;
+  GraspProblem problem(f.energy, f.candidates.select({0, 3, 5, 7}));
+  try {
+    problem.add_constraint({std::make_shared<WrenchResistanceTerm>(), 0.0, 0.0});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("'wrench_resistance'"), std::string::npos) << error.what();
+  }
+  EXPECT_EQ(problem.num_constraint_rows(), 0);
+}
+
 /// Contact distance with a deliberately wrong Jacobian: the checker must notice.
 class WrongJacobianTerm final : public EnergyTerm {
  public:

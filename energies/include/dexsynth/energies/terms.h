@@ -40,6 +40,10 @@ class EnergyTerm {
   /// the block is overwritten).
   virtual void evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
                         Eigen::Ref<Eigen::MatrixXd>* jacobian) const = 0;
+  /// True when the Jacobian is dr/dq row by row. A term may instead fill a J whose J^T r is the exact
+  /// half-gradient of ||r||^2 while its rows are not (the wrench term's): enough for the energy's gradient
+  /// and a Gauss-Newton Hessian, not for a constraint on the rows.
+  virtual bool jacobian_rows_exact() const { return true; }
 };
 
 /// DFC force closure: r = G c = [sum c_i ; sum ((x_i - com) / L) x c_i] with c_i the inward unit normal
@@ -76,8 +80,10 @@ class ForceClosureRankTerm final : public EnergyTerm {
 /// (c the inward unit normal, P = I - c c^T, d = +-x, +-y, +-z: six edges inside the cone, smooth in c) and
 /// a = (x - com) / L. Residuals per target: the 6 of G lambda* - w_k and sqrt(force_cost) |lambda*|, so
 /// ||r||^2 = sum_k E_k. Where DFC's ||G c||^2 asks only that unit normal forces balance, this asks that the
-/// grasp resist pushes and twists with small forces. The Jacobian differentiates lambda* on its free set
-/// (H_FF dlambda_F = dg_F - dH_FF lambda_F), so it is that of the residuals themselves.
+/// grasp resist pushes and twists with small forces. The Jacobian holds lambda at lambda*: since E_k is a
+/// minimum over lambda, J^T r is the exact half-gradient of sum_k E_k (envelope theorem), at a fraction of
+/// the cost of differentiating lambda* through its free set, and J^T J is variable projection's Kaufman
+/// Gauss-Newton matrix. Its rows are not dr/dq (jacobian_rows_exact() is false).
 class WrenchResistanceTerm final : public EnergyTerm {
  public:
   struct Options {
@@ -91,6 +97,7 @@ class WrenchResistanceTerm final : public EnergyTerm {
   int num_residuals(const HandModel&, int) const override { return 7 * num_targets(); }
   void evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
                 Eigen::Ref<Eigen::MatrixXd>* jacobian) const override;
+  bool jacobian_rows_exact() const override { return false; }
   int num_targets() const { return options_.torque > 0.0 ? 12 : 6; }
   const Options& options() const { return options_; }
 

@@ -1,0 +1,2 @@
+add_executable(energy_terms_bench energy_terms_bench.cpp)
+target_link_libraries(energy_terms_bench PRIVATE dexsynth_bench_support dexsynth::solver)
