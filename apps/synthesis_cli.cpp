@@ -121,7 +121,7 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
       "--weight", args.weights,
       "An energy term's weight as TERM=VALUE (>= 0), repeatable; terms and defaults: " + weight_defaults() +
           " (force_closure_rank: DFC's rank term, off at 0; wrench_resistance: forces in friction cones "
-          "against pushes and twists, off at 0, 10 for firmer grasps at 3 times the cost; palm_orientation, "
+          "against pushes and twists, 0 for the earlier grasps; palm_orientation, "
           "table: with --palm-direction, --table; self_penetration, object_in_hand: unless "
           "--no-link-penetration)");
   command->add_flag("--link-penetration,!--no-link-penetration", args.link_penetration,

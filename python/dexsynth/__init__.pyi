@@ -41,7 +41,7 @@ class EnergyWeights:
     """Weights of the energy terms."""
     force_closure: float  # default 1.0
     force_closure_rank: float  # default 0.0
-    wrench_resistance: float  # default 0.0
+    wrench_resistance: float  # default 10.0
     contact_distance: float  # default 100000.0
     hand_penetration: float  # default 100000.0
     joint_limits: float  # default 100.0

@@ -68,6 +68,9 @@ TEST(Synthesis, IpoptStagnationStopKeepsTheEnergyOfALongPolish) {
   // The 5 % bound was measured on the contact energies alone; the link-penetration terms' kinks leave the
   // stopped polish 9 % above a 300-iteration one (docs/SYNTHESIS.md).
   options.link_penetration = false;
+  // Likewise the wrench term: its Gauss-Newton matrix at fixed forces takes Ipopt longer to settle on the
+  // sphere (median 35 -> 55 iterations, a few grasps at the limit; docs/SYNTHESIS.md).
+  options.weights.wrench_resistance = 0.0;
   const SynthesisResult stopped = synthesize(hand, object, options);
   options.ipopt.stagnation_tolerance = 0.0;
   options.ipopt.max_iterations = 300;

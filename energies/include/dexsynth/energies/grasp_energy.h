@@ -39,9 +39,9 @@ struct ContactCandidates {
 struct EnergyWeights {
   double force_closure = 1.0;
   double force_closure_rank = 0.0;  ///< DFC's rank term (ForceClosureRankTerm); 0 leaves it out
-  /// WrenchResistanceTerm; 0 leaves it out. 10 holds more grasps under strict and paper but makes synthesis
-  /// about 3 times slower (docs/SYNTHESIS.md, "Wrench resistance"), so it is not yet the default.
-  double wrench_resistance = 0.0;
+  /// WrenchResistanceTerm; 0 leaves it out (the earlier grasps). At 10 more grasps hold under strict and
+  /// paper for about 1.4 times the synthesis time (docs/SYNTHESIS.md, "Wrench resistance").
+  double wrench_resistance = 10.0;
   double contact_distance = 1e5;
   double hand_penetration = 1e5;
   double joint_limits = 1e2;
