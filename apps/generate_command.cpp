@@ -74,9 +74,11 @@ void add_generate_command(CLI::App& app) {
 
     const int n = static_cast<int>(result.grasps.size());
     std::vector<double> distance, penetration;
+    int made_again = 0;
     for (const SynthesizedGrasp& grasp : result.grasps) {
       distance.push_back(grasp.max_contact_distance);
       penetration.push_back(grasp.max_penetration);
+      made_again += grasp.attempts > 1;
     }
     std::sort(distance.begin(), distance.end());
     std::sort(penetration.begin(), penetration.end());
@@ -86,6 +88,7 @@ void add_generate_command(CLI::App& app) {
     if (n > 0)
       std::cout << "; median max contact distance " << 1000 * distance[n / 2]
                 << " mm, median max penetration " << 1000 * penetration[n / 2] << " mm";
+    if (made_again > 0) std::cout << "; " << made_again << " made again after crossing fingers";
     std::cout << " -> " << args->out << "\n";
   });
 }

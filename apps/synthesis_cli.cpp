@@ -138,6 +138,13 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
                    "Each grasp's squeeze (q_squeeze): every contact aimed this far inside, in m; the strict "
                    "test's grip after closing")
       ->capture_default_str();
+  command
+      ->add_option(
+          "--attempts", args.attempts,
+          "Attempts per grasp: a grasp whose fingers end crossed (a hand point more than 5 mm inside "
+          "another link) is synthesised again from a fresh start, at most this many times in all; the "
+          "least crossed is kept. 1: never (the earlier behaviour)")
+      ->capture_default_str();
 }
 
 SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const SynthesisOptions& defaults) {
@@ -166,6 +173,9 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
                   std::string(name) + ": " + std::to_string(value) + " must be within [0, 0.05] m");
   options.closing_poses.pregrasp_distance = args.pregrasp_distance;
   options.closing_poses.squeeze_distance = args.squeeze_distance;
+  require_usage(args.attempts >= 1 && args.attempts <= 100,
+                "--attempts: " + std::to_string(args.attempts) + " must be within [1, 100]");
+  options.retry.max_attempts = args.attempts;
   if (args.solver == "ipopt") {
     options.solver = RefinementSolver::kIpopt;
   } else if (args.solver == "explore-only") {

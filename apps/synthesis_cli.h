@@ -20,6 +20,7 @@ struct SynthesisArgs {
   bool link_penetration = true;
   double pregrasp_distance = ClosingPoseOptions{}.pregrasp_distance;
   double squeeze_distance = ClosingPoseOptions{}.squeeze_distance;
+  int attempts = RetryOptions{}.max_attempts;
   std::vector<std::string> ipopt_options, nlopt_options, weights;
 
   /// --solid mesh+pieces: grasps made against the mesh united with its convex pieces.

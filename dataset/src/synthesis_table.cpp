@@ -24,7 +24,7 @@ Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
   Eigen::MatrixXd q_squeeze = q_pregrasp;
   // No solve times: they differ run to run, and the same seed must give the same bytes.
   std::vector<double> energy, explore_energy, contact_distance, penetration, initial_energy, final_energy;
-  std::vector<std::int32_t> iterations, converged;
+  std::vector<std::int32_t> iterations, converged, attempt, attempts;
   std::vector<std::uint64_t> seeds;
   std::vector<std::string> status;
   for (int i = 0; i < n; ++i) {
@@ -37,6 +37,8 @@ Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
     for (int t = 0; t < num_terms; ++t) terms(i, t) = grasp.terms[t];
     for (size_t f = 0; f < grasp.contacts.size(); ++f) contacts(i, static_cast<int>(f)) = grasp.contacts[f];
     seeds.push_back(grasp.seed);
+    attempt.push_back(grasp.attempt);
+    attempts.push_back(grasp.attempts);
     energy.push_back(grasp.energy);
     explore_energy.push_back(grasp.explore_energy);
     contact_distance.push_back(grasp.max_contact_distance);
@@ -54,6 +56,8 @@ Table synthesis_table(const HandModel& hand, const SynthesisResult& result) {
     table.arrays["q_squeeze"] = Array::from(q_squeeze);
   }
   table.arrays["seed"] = Array::from(std::move(seeds));
+  table.arrays["synthesis_attempt"] = Array::from(std::move(attempt));
+  table.arrays["synthesis_attempts"] = Array::from(std::move(attempts));
   table.arrays["energy"] = Array::from(std::move(energy));
   Array& terms_array = table.arrays["energy_terms"] = Array::from(terms);
   terms_array.attributes["term_names"] = nlohmann::json(result.term_names).dump();

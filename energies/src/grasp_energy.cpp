@@ -11,33 +11,37 @@
 
 namespace dexsynth {
 
+std::vector<LinkPoint> link_surface_points(const HandModel& hand, int link_index, int count, Random& random) {
+  const Link& link = hand.link(link_index);
+  const std::vector<LinkGeometry>& pieces = link.collisions.empty() ? link.visuals : link.collisions;
+  if (pieces.empty() || count <= 0) return {};
+  // Dense samples over all pieces (area-weighted), thinned to evenly spread points.
+  Points3 dense(0, 3);
+  double total_area = 0;
+  for (const LinkGeometry& piece : pieces) total_area += piece.shape.surface_area();
+  for (const LinkGeometry& piece : pieces) {
+    const int samples_here =
+        std::max(1, static_cast<int>(std::lround(1024 * piece.shape.surface_area() / total_area)));
+    const SurfaceSamples samples = sample_surface(piece.shape, samples_here, random);
+    const Eigen::Index offset = dense.rows();
+    dense.conservativeResize(offset + samples_here, 3);
+    for (int i = 0; i < samples_here; ++i)
+      dense.row(offset + i) = (piece.X_LG * Eigen::Vector3d(samples.points.row(i))).transpose();
+  }
+  std::vector<LinkPoint> points;
+  for (int index : farthest_point_sampling(dense, count, 0))
+    points.push_back({link_index, dense.row(index).transpose()});
+  return points;
+}
+
 ContactCandidates ContactCandidates::from_hand(const HandModel& hand, int per_finger, std::uint64_t seed) {
   require_input(per_finger > 0, "contact candidates: per_finger must be positive");
   require_input(!hand.finger_tips().empty(),
                 "hand '" + hand.name() + "' has no fingertips to place contacts on");
   ContactCandidates candidates;
   Random random(seed);
-  for (const FingerTip& tip : hand.finger_tips()) {
-    const Link& link = hand.link(tip.finger_link);
-    const std::vector<LinkGeometry>& pieces = link.collisions.empty() ? link.visuals : link.collisions;
-    // Dense samples over all pieces (area-weighted), thinned to evenly spread candidates.
-    Points3 dense(0, 3);
-    double total_area = 0;
-    for (const LinkGeometry& piece : pieces) total_area += piece.shape.surface_area();
-    for (const LinkGeometry& piece : pieces) {
-      const int count =
-          std::max(1, static_cast<int>(std::lround(1024 * piece.shape.surface_area() / total_area)));
-      const SurfaceSamples samples = sample_surface(piece.shape, count, random);
-      const Eigen::Index offset = dense.rows();
-      dense.conservativeResize(offset + count, 3);
-      for (int i = 0; i < count; ++i)
-        dense.row(offset + i) = (piece.X_LG * Eigen::Vector3d(samples.points.row(i))).transpose();
-    }
-    std::vector<LinkPoint> finger;
-    for (int index : farthest_point_sampling(dense, per_finger, 0))
-      finger.push_back({tip.finger_link, dense.row(index).transpose()});
-    candidates.per_finger.push_back(std::move(finger));
-  }
+  for (const FingerTip& tip : hand.finger_tips())
+    candidates.per_finger.push_back(link_surface_points(hand, tip.finger_link, per_finger, random));
   return candidates;
 }
 

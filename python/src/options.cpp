@@ -157,6 +157,10 @@ void register_options(py::module_& m) {
   field(closing, "squeeze_distance", &ClosingPoseOptions::squeeze_distance);
   field(closing, "iterations", &ClosingPoseOptions::iterations);
   field(closing, "damping", &ClosingPoseOptions::damping);
+  auto retry = options_class<RetryOptions>(
+      m, "RetryOptions", "Grasps whose fingers end crossed are synthesised again (solver/synthesis.h).");
+  field(retry, "max_attempts", &RetryOptions::max_attempts);
+  field(retry, "max_self_penetration", &RetryOptions::max_self_penetration);
   auto explorer = options_class<ExplorerOptions>(m, "ExplorerOptions", "The annealing explorer's options.");
   field(explorer, "steps", &ExplorerOptions::steps);
   field(explorer, "step_size", &ExplorerOptions::step_size);
@@ -235,6 +239,7 @@ void register_options(py::module_& m) {
   field(synthesis, "table", &SynthesisOptions::table);
   field(synthesis, "link_penetration", &SynthesisOptions::link_penetration);
   field(synthesis, "closing_poses", &SynthesisOptions::closing_poses);
+  field(synthesis, "retry", &SynthesisOptions::retry);
   field(synthesis, "initial_q_full", &SynthesisOptions::initial_q_full);
   field(synthesis, "threads", &SynthesisOptions::threads);
   synthesis.def(

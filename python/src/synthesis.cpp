@@ -49,6 +49,9 @@ void register_synthesis(py::module_& m) {
 
   py::class_<SynthesizedGrasp>(m, "SynthesizedGrasp", "One grasp of synthesize or refine.")
       .def_readonly("seed", &SynthesizedGrasp::seed)
+      .def_readonly("attempt", &SynthesizedGrasp::attempt,
+                    "The attempt kept (0 the first; attempt a > 0 drew from split_seed(seed, a)).")
+      .def_readonly("attempts", &SynthesizedGrasp::attempts, "Attempts made (SynthesisOptions.retry).")
       .def_readonly("q_full", &SynthesizedGrasp::q_full)
       .def_readonly("energy", &SynthesizedGrasp::energy, "Weighted total at the grasp.")
       .def_readonly("terms", &SynthesizedGrasp::terms, "Weighted energy per term (term_names order).")

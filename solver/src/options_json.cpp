@@ -156,6 +156,17 @@ void read_closing_poses(const json& j, ClosingPoseOptions& o, const std::string&
   read(j, "damping", damping, w);
 }
 
+json retry_json(const RetryOptions& o) {
+  const auto& [max_attempts, max_self_penetration] = o;
+  return {{"max_attempts", max_attempts}, {"max_self_penetration", max_self_penetration}};
+}
+
+void read_retry(const json& j, RetryOptions& o, const std::string& w) {
+  auto& [max_attempts, max_self_penetration] = o;
+  read(j, "max_attempts", max_attempts, w);
+  read(j, "max_self_penetration", max_self_penetration, w);
+}
+
 json ipopt_json(const IpoptOptions& o) {
   const auto& [max_iterations, tolerance, stagnation_tolerance, stagnation_iterations, initial_barrier,
                max_seconds, hessian, gauss_newton_damping, linear_solver, print_level, derivative_test,
@@ -239,7 +250,7 @@ const json& member(const json& j, const char* key, const std::string& where) {
 
 std::string synthesis_options_json(const SynthesisOptions& options) {
   const auto& [num_grasps, seed, first_index, solver, weights, candidates_per_finger, contact_file,
-               initializer, explorer, ipopt, nlopt, palm, table, link_penetration, closing_poses,
+               initializer, explorer, ipopt, nlopt, palm, table, link_penetration, closing_poses, retry,
                initial_q_full, threads] = options;
   (void)num_grasps, (void)seed, (void)first_index, (void)threads;  // per run, chunk or process: not here
   json starts = json::array();
@@ -257,6 +268,7 @@ std::string synthesis_options_json(const SynthesisOptions& options) {
                   {"table", table_json(table)},
                   {"link_penetration", link_penetration},
                   {"closing_poses", closing_poses_json(closing_poses)},
+                  {"retry", retry_json(retry)},
                   {"initial_q_full", starts}};
   return j.dump();
 }
@@ -270,8 +282,8 @@ SynthesisOptions synthesis_options_from_json(const std::string& text) {
   }
   SynthesisOptions options;
   auto& [num_grasps, seed, first_index, solver, weights, candidates_per_finger, contact_file, initializer,
-         explorer, ipopt, nlopt, palm, table, link_penetration, closing_poses, initial_q_full, threads] =
-      options;
+         explorer, ipopt, nlopt, palm, table, link_penetration, closing_poses, retry, initial_q_full,
+         threads] = options;
   (void)num_grasps, (void)seed, (void)first_index, (void)threads;
   const std::string w = "synthesis";
   std::string solver_name;
@@ -296,6 +308,7 @@ SynthesisOptions synthesis_options_from_json(const std::string& text) {
   }
   read(j, "link_penetration", link_penetration, w);
   read_closing_poses(member(j, "closing_poses", w), closing_poses, w + ".closing_poses");
+  read_retry(member(j, "retry", w), retry, w + ".retry");
   std::vector<std::vector<double>> starts;
   read(j, "initial_q_full", starts, w);
   for (const std::vector<double>& q : starts)

@@ -5,8 +5,10 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 
 #include <tbb/task_arena.h>
 #include <Eigen/Geometry>
@@ -98,6 +100,12 @@ void check_synthesis_options(const SynthesisOptions& options) {
     require_input(
         std::isfinite(value) && value >= 0 && value <= 0.05,
         std::string("synthesis: ") + name + " must be within [0, 0.05] m, got " + std::to_string(value));
+  require_input(options.retry.max_attempts >= 1 && options.retry.max_attempts <= 100 &&
+                    std::isfinite(options.retry.max_self_penetration) &&
+                    options.retry.max_self_penetration >= 0,
+                "synthesis: retry needs max_attempts within [1, 100] and max_self_penetration >= 0 (got " +
+                    std::to_string(options.retry.max_attempts) + ", " +
+                    std::to_string(options.retry.max_self_penetration) + ")");
   require_input(options.closing_poses.iterations >= 1 && options.closing_poses.damping >= 0,
                 "synthesis: closing_poses needs iterations >= 1 and damping >= 0");
 }
@@ -236,6 +244,26 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
       options.link_penetration ? std::optional(LinkPenetration::of(hand, object)) : std::nullopt;
   const GraspEnergy energy =
       build_synthesis_energy(hand, object, palm, options, link_penetration ? &*link_penetration : nullptr);
+  // The crossed-finger check of the retries: 48 points spread over every link's collision surface, denser
+  // on the fingers than the 512-point cloud the energy uses (which misses fingertips sunk side by side into
+  // each other), against the same hulls.
+  std::optional<SelfPenetrationTerm> crossing_check;
+  if (link_penetration && options.retry.max_attempts > 1) {
+    std::vector<LinkPoint> probes;
+    Random probe_random(0);
+    for (int link = 0; link < hand.num_links(); ++link)
+      if (!hand.link(link).collisions.empty())
+        for (const LinkPoint& point : link_surface_points(hand, link, 48, probe_random))
+          probes.push_back(point);
+    crossing_check.emplace(*link_penetration->collision, std::move(probes));
+  }
+  const auto deepest_crossing = [&](const Eigen::VectorXd& q, HandData& data) {
+    if (!crossing_check) return 0.0;
+    forward_kinematics(hand, data, hand.full_from_independent(q));
+    Eigen::VectorXd r(crossing_check->num_residuals(hand, 0));
+    crossing_check->evaluate(TermInput{hand, data, q, object.field, {}}, r, nullptr);
+    return r.size() > 0 ? r.maxCoeff() : 0.0;
+  };
   const ContactCandidates candidates =
       options.contact_file.empty()
           ? ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed)
@@ -247,10 +275,10 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   std::mutex progress_mutex;
   int finished = 0;
 
-  auto make_grasp = [&](int index) {
-    SynthesizedGrasp& grasp = result.grasps[index];
-    grasp.seed = split_seed(options.seed, options.first_index + static_cast<std::uint64_t>(index));
-    Random random(grasp.seed);
+  // One attempt at grasp `index` from the seed `attempt_seed`; returns its deepest crossing (m) at the grasp
+  // and the pre-grasp.
+  const auto attempt_grasp = [&](int index, std::uint64_t attempt_seed, SynthesizedGrasp& grasp) {
+    Random random(attempt_seed);
     HandData data(hand);
     Eigen::VectorXd q =
         options.initial_q_full.empty()
@@ -325,6 +353,34 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     grasp.terms = current.term_values;
     measure_contact_gap_and_penetration(hand, object.field, contacts, data, grasp);
     add_closing_poses(hand, object.field, contacts, options.closing_poses, grasp);
+    // The strict test checks the hand at the pre-grasp as well as at the grasp.
+    double depth = deepest_crossing(q, data);
+    if (grasp.q_pregrasp.size() > 0)
+      depth = std::max(depth, deepest_crossing(hand.independent_from_full(grasp.q_pregrasp), data));
+    return depth;
+  };
+
+  auto make_grasp = [&](int index) {
+    SynthesizedGrasp& grasp = result.grasps[index];
+    const std::uint64_t seed =
+        split_seed(options.seed, options.first_index + static_cast<std::uint64_t>(index));
+    // Attempt 0 draws from the grasp's seed, attempt a > 0 from split_seed(seed, a); the first without
+    // crossed fingers is kept, else the attempt with the shallowest crossing.
+    double kept_depth = std::numeric_limits<double>::infinity();
+    for (int attempt = 0; attempt < options.retry.max_attempts; ++attempt) {
+      SynthesizedGrasp candidate;
+      double depth = attempt_grasp(
+          index, attempt == 0 ? seed : split_seed(seed, static_cast<std::uint64_t>(attempt)), candidate);
+      if (!std::isfinite(depth)) depth = std::numeric_limits<double>::infinity();
+      if (attempt == 0 || depth < kept_depth) {
+        grasp = std::move(candidate);
+        grasp.attempt = attempt;
+        kept_depth = depth;
+      }
+      grasp.attempts = attempt + 1;
+      if (depth <= options.retry.max_self_penetration) break;
+    }
+    grasp.seed = seed;
     if (progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
       progress(++finished, options.num_grasps);

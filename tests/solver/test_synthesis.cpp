@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/energies/hand_collision.h"
 #include "dexsynth/energies/object_model_field.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
 #include "dexsynth/solver/synthesis.h"
@@ -89,6 +90,70 @@ TEST(Synthesis, IpoptStagnationStopKeepsTheEnergyOfALongPolish) {
             << long_polish.seconds << " s)\n";
   EXPECT_LT(median(iterations_stopped), median(iterations_long));
   EXPECT_LE(median(energy_stopped), 1.05 * median(energy_long));
+}
+
+/// Deepest point of 48 per link spread over the links' collision surfaces inside the hulls of the links it
+/// is checked against, at the grasp and its pre-grasp (m).
+double deepest_crossing(const HandModel& hand, const ObjectField& field, const SynthesizedGrasp& grasp) {
+  std::vector<LinkPoint> probes;
+  Random random(0);
+  for (int link = 0; link < hand.num_links(); ++link)
+    if (!hand.link(link).collisions.empty())
+      for (const LinkPoint& point : link_surface_points(hand, link, 48, random)) probes.push_back(point);
+  const SelfPenetrationTerm term(*HandCollisionModel::shared(hand), probes);
+  double deepest = 0.0;
+  for (const Eigen::VectorXd& q_full : {grasp.q_full, grasp.q_pregrasp}) {
+    HandData data(hand);
+    forward_kinematics(hand, data, q_full);
+    const Eigen::VectorXd q = hand.independent_from_full(q_full);
+    Eigen::VectorXd r(term.num_residuals(hand, 0));
+    term.evaluate(TermInput{hand, data, q, field, {}}, r, nullptr);
+    deepest = std::max(deepest, r.maxCoeff());
+  }
+  return deepest;
+}
+
+// A grasp that ends with crossed fingers is made again from a fresh start: the grasps made at the first
+// attempt are those of a run without retries, bit for bit, and every retried grasp was crossed at its first
+// attempt and is uncrossed now, or is the least crossed of all its attempts (LEAP on the ContactDB apple,
+// crossed meaning 2 mm here).
+TEST(Synthesis, GraspsWithCrossedFingersAreMadeAgain) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[5].second);
+  const ObjectModel apple =
+      ObjectModel::from_mesh_file(testing::shared_assets() / "objects/contactdb/apple/apple.stl");
+  const ObjectModelField field(apple, DistanceMode::kCached);
+  Random random(1);
+  const SynthesisObject object{field, apple.sample_surface(2048, random)};
+  SynthesisOptions options;
+  options.num_grasps = 12;
+  options.retry.max_attempts = 1;
+  const SynthesisResult once = synthesize(hand, object, options);
+  options.retry.max_attempts = 3;
+  options.retry.max_self_penetration = 0.002;  // below the default 5 mm, so that a dozen grasps retry some
+  const SynthesisResult retried = synthesize(hand, object, options);
+  const double limit = options.retry.max_self_penetration;
+  int made_again = 0;
+  for (int i = 0; i < options.num_grasps; ++i) {
+    const SynthesizedGrasp& first = once.grasps[i];
+    const SynthesizedGrasp& kept = retried.grasps[i];
+    EXPECT_EQ(first.attempts, 1);
+    EXPECT_EQ(kept.seed, first.seed);
+    const double first_depth = deepest_crossing(hand, field, first);
+    if (kept.attempts == 1) {
+      EXPECT_EQ(kept.q_full, first.q_full) << "grasp " << i;
+      EXPECT_LE(first_depth, limit) << "grasp " << i;
+      continue;
+    }
+    ++made_again;
+    EXPECT_GT(first_depth, limit) << "grasp " << i << " was made again without crossed fingers";
+    const double kept_depth = deepest_crossing(hand, field, kept);
+    EXPECT_TRUE(kept_depth <= limit || kept.attempts == 3) << "grasp " << i;
+    EXPECT_LE(kept_depth, first_depth) << "grasp " << i;
+    EXPECT_EQ(kept.attempt == 0, kept.q_full == first.q_full) << "grasp " << i;
+  }
+  EXPECT_GT(made_again, 0) << "no grasp of this set needed another attempt: the test tests nothing";
+  options.retry.max_attempts = 0;
+  EXPECT_THROW(synthesize(hand, object, options), InputError);
 }
 
 // The optional DFC rank term enters the energy only with a positive weight, and the energy recorded for it

@@ -13,6 +13,10 @@
 
 namespace dexsynth {
 
+/// `count` evenly spread points on a link's collision surface (visual when it has none; empty when it has
+/// neither), in the link's frame: farthest-point samples of 1024 area-weighted random surface samples.
+std::vector<LinkPoint> link_surface_points(const HandModel& hand, int link, int count, Random& random);
+
 /// Candidate contact points on each finger's distal link, generated from its geometry: farthest-point
 /// samples of the link's collision surface (visual when it has no collision geometry).
 struct ContactCandidates {

@@ -60,6 +60,16 @@ struct ExplorerOptions {
 
 enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
 
+/// A grasp whose fingers end crossed is synthesised again from a fresh start, up to `max_attempts` in all:
+/// the strict test fails hand-hand penetration above 1 cm, and the optimiser rarely uncrosses fingers it has
+/// crossed. Crossed: at the grasp or its pre-grasp, a point of a link's collision surface (48 spread per
+/// link) deeper than `max_self_penetration` inside the hull of a link the self-penetration term checks it
+/// against. Needs link_penetration (without it nothing is measured).
+struct RetryOptions {
+  int max_attempts = 3;                 ///< 1: no retries
+  double max_self_penetration = 0.005;  ///< m
+};
+
 struct SynthesisOptions {
   int num_grasps = 16;
   std::uint64_t seed = 0;
@@ -85,18 +95,21 @@ struct SynthesisOptions {
   /// Each grasp's pre-grasp and squeeze poses (solver/closing_poses.h), which the strict test closes
   /// along; a pregrasp_distance of 0 makes none.
   ClosingPoseOptions closing_poses;
+  RetryOptions retry;
   /// Instead of the initialiser: start grasp i from initial_q_full[i % size] (full vectors).
   std::vector<Eigen::VectorXd> initial_q_full;
   int threads = 0;  ///< 0: TBB's default
 };
 
 struct SynthesizedGrasp {
-  std::uint64_t seed = 0;
-  Eigen::VectorXd q_full;             ///< the grasp (full joint vector, base pose included)
-  double energy = 0.0;                ///< weighted total at the grasp
-  std::vector<double> terms;          ///< weighted energy per term (SynthesisResult::term_names)
-  std::vector<int> contacts;          ///< candidate index per finger
-  double explore_energy = 0.0;        ///< energy after exploration, before refinement
+  std::uint64_t seed = 0;       ///< from (options.seed, index); attempt a > 0 drew from split_seed(seed, a)
+  int attempt = 0;              ///< the attempt kept (RetryOptions), 0 the first
+  int attempts = 1;             ///< attempts made
+  Eigen::VectorXd q_full;       ///< the grasp (full joint vector, base pose included)
+  double energy = 0.0;          ///< weighted total at the grasp
+  std::vector<double> terms;    ///< weighted energy per term (SynthesisResult::term_names)
+  std::vector<int> contacts;    ///< candidate index per finger
+  double explore_energy = 0.0;  ///< energy after exploration, before refinement
   double max_contact_distance = 0.0;  ///< max |phi| over the contacts (m)
   double max_penetration = 0.0;       ///< deepest hand point-cloud point inside the object (m, >= 0)
   /// Pre-grasp and squeeze (full vectors; empty when closing_poses.pregrasp_distance is 0).
@@ -152,8 +165,9 @@ void measure_contact_gap_and_penetration(const HandModel& hand, const ObjectFiel
 
 /// Sets grasp.q_pregrasp and grasp.q_squeeze (closing_poses at grasp.q_full) when
 /// options.pregrasp_distance > 0 and the grasp is finite; leaves them empty otherwise.
-void add_closing_poses(const HandModel& hand, const ObjectField& field, const std::vector<LinkPoint>& contacts,
-                       const ClosingPoseOptions& options, SynthesizedGrasp& grasp);
+void add_closing_poses(const HandModel& hand, const ObjectField& field,
+                       const std::vector<LinkPoint>& contacts, const ClosingPoseOptions& options,
+                       SynthesizedGrasp& grasp);
 
 /// Independent q whose base pose is X_WB with the given finger joints (q's virtual part replaced).
 Eigen::VectorXd with_base_pose(const HandModel& hand, const Eigen::Isometry3d& X_WB, Eigen::VectorXd q);
