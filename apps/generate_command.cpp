@@ -88,7 +88,9 @@ void add_generate_command(CLI::App& app) {
     if (n > 0)
       std::cout << "; median max contact distance " << 1000 * distance[n / 2]
                 << " mm, median max penetration " << 1000 * penetration[n / 2] << " mm";
-    if (made_again > 0) std::cout << "; " << made_again << " made again after crossing fingers";
+    if (made_again > 0)
+      std::cout << "; " << made_again
+                << " made again (crossed fingers, or a pre-grasp sunk into the convex pieces)";
     std::cout << " -> " << args->out << "\n";
   });
 }

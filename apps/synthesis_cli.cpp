@@ -141,9 +141,10 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
   command
       ->add_option(
           "--attempts", args.attempts,
-          "Attempts per grasp: a grasp whose fingers end crossed (a hand point more than 5 mm inside "
-          "another link) is synthesised again from a fresh start, at most this many times in all; the "
-          "least crossed is kept. 1: never (the earlier behaviour)")
+          "Attempts per grasp: a grasp that the strict test would fail before any force, its fingers crossed "
+          "(a hand point more than 5 mm inside another link) or its pre-grasp sunk more than 4 mm into the "
+          "object's convex pieces, is synthesised again from a fresh start, at most this many times in "
+          "all; the one that breaks the limits least is kept. 1: never (the earlier behaviour)")
       ->capture_default_str();
 }
 

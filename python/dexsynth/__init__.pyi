@@ -639,10 +639,11 @@ class RefinementSolver:
     def value(self) -> int: ...
 
 class RetryOptions:
-    """Grasps whose fingers end crossed are synthesised again (solver/synthesis.h)."""
+    """Grasps with crossed fingers or sunk into the simulator's pieces are made again (solver/synthesis.h)."""
     max_attempts: int  # default 3
     max_self_penetration: float  # default 0.005
-    def __init__(self, *, max_attempts: int = ..., max_self_penetration: float = ...) -> None: ...
+    max_piece_penetration: float  # default 0.004
+    def __init__(self, *, max_attempts: int = ..., max_self_penetration: float = ..., max_piece_penetration: float = ...) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...
 
 class SolveSummary:

@@ -158,9 +158,11 @@ void register_options(py::module_& m) {
   field(closing, "iterations", &ClosingPoseOptions::iterations);
   field(closing, "damping", &ClosingPoseOptions::damping);
   auto retry = options_class<RetryOptions>(
-      m, "RetryOptions", "Grasps whose fingers end crossed are synthesised again (solver/synthesis.h).");
+      m, "RetryOptions",
+      "Grasps with crossed fingers or sunk into the simulator's pieces are made again (solver/synthesis.h).");
   field(retry, "max_attempts", &RetryOptions::max_attempts);
   field(retry, "max_self_penetration", &RetryOptions::max_self_penetration);
+  field(retry, "max_piece_penetration", &RetryOptions::max_piece_penetration);
   auto explorer = options_class<ExplorerOptions>(m, "ExplorerOptions", "The annealing explorer's options.");
   field(explorer, "steps", &ExplorerOptions::steps);
   field(explorer, "step_size", &ExplorerOptions::step_size);

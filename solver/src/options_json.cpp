@@ -157,14 +157,17 @@ void read_closing_poses(const json& j, ClosingPoseOptions& o, const std::string&
 }
 
 json retry_json(const RetryOptions& o) {
-  const auto& [max_attempts, max_self_penetration] = o;
-  return {{"max_attempts", max_attempts}, {"max_self_penetration", max_self_penetration}};
+  const auto& [max_attempts, max_self_penetration, max_piece_penetration] = o;
+  return {{"max_attempts", max_attempts},
+          {"max_self_penetration", max_self_penetration},
+          {"max_piece_penetration", max_piece_penetration}};
 }
 
 void read_retry(const json& j, RetryOptions& o, const std::string& w) {
-  auto& [max_attempts, max_self_penetration] = o;
+  auto& [max_attempts, max_self_penetration, max_piece_penetration] = o;
   read(j, "max_attempts", max_attempts, w);
   read(j, "max_self_penetration", max_self_penetration, w);
+  read(j, "max_piece_penetration", max_piece_penetration, w);
 }
 
 json ipopt_json(const IpoptOptions& o) {

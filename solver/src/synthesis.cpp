@@ -100,12 +100,15 @@ void check_synthesis_options(const SynthesisOptions& options) {
     require_input(
         std::isfinite(value) && value >= 0 && value <= 0.05,
         std::string("synthesis: ") + name + " must be within [0, 0.05] m, got " + std::to_string(value));
-  require_input(options.retry.max_attempts >= 1 && options.retry.max_attempts <= 100 &&
-                    std::isfinite(options.retry.max_self_penetration) &&
-                    options.retry.max_self_penetration >= 0,
-                "synthesis: retry needs max_attempts within [1, 100] and max_self_penetration >= 0 (got " +
-                    std::to_string(options.retry.max_attempts) + ", " +
-                    std::to_string(options.retry.max_self_penetration) + ")");
+  require_input(
+      options.retry.max_attempts >= 1 && options.retry.max_attempts <= 100 &&
+          std::isfinite(options.retry.max_self_penetration) && options.retry.max_self_penetration > 0 &&
+          std::isfinite(options.retry.max_piece_penetration) && options.retry.max_piece_penetration > 0,
+      "synthesis: retry needs max_attempts within [1, 100] and positive max_self_penetration and "
+      "max_piece_penetration (got " +
+          std::to_string(options.retry.max_attempts) + ", " +
+          std::to_string(options.retry.max_self_penetration) + ", " +
+          std::to_string(options.retry.max_piece_penetration) + ")");
   require_input(options.closing_poses.iterations >= 1 && options.closing_poses.damping >= 0,
                 "synthesis: closing_poses needs iterations >= 1 and damping >= 0");
 }
@@ -244,25 +247,59 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
       options.link_penetration ? std::optional(LinkPenetration::of(hand, object)) : std::nullopt;
   const GraspEnergy energy =
       build_synthesis_energy(hand, object, palm, options, link_penetration ? &*link_penetration : nullptr);
-  // The crossed-finger check of the retries: 48 points spread over every link's collision surface, denser
-  // on the fingers than the 512-point cloud the energy uses (which misses fingertips sunk side by side into
-  // each other), against the same hulls.
-  std::optional<SelfPenetrationTerm> crossing_check;
-  if (link_penetration && options.retry.max_attempts > 1) {
-    std::vector<LinkPoint> probes;
+  // The checks of the retries, on 48 points spread over every link's collision surface: crossed fingers
+  // against the self-penetration term's hulls (the 512-point cloud the energy uses puts too few points on a
+  // fingertip to see two sunk side by side into each other), and the hand sunk into the simulator's convex
+  // pieces (which fill a mug's cavity where the mesh the energy sees is open).
+  const bool retrying = options.retry.max_attempts > 1;
+  std::vector<LinkPoint> probes;
+  if (retrying) {
     Random probe_random(0);
     for (int link = 0; link < hand.num_links(); ++link)
       if (!hand.link(link).collisions.empty())
         for (const LinkPoint& point : link_surface_points(hand, link, 48, probe_random))
           probes.push_back(point);
-    crossing_check.emplace(*link_penetration->collision, std::move(probes));
   }
-  const auto deepest_crossing = [&](const Eigen::VectorXd& q, HandData& data) {
-    if (!crossing_check) return 0.0;
+  std::optional<SelfPenetrationTerm> crossing_check;
+  if (retrying && link_penetration) crossing_check.emplace(*link_penetration->collision, probes);
+  // Each piece as its face planes (outward unit normal n, offset n . v): a point is inside by
+  // min over faces of (offset - n . p) when that is positive.
+  std::vector<std::vector<Eigen::Vector4d>> piece_planes;
+  if (retrying && object.simulated_pieces)
+    for (const TriangleMesh& piece : *object.simulated_pieces) {
+      std::vector<Eigen::Vector4d> planes;
+      for (int f = 0; f < piece.num_faces(); ++f) {
+        const Eigen::Vector3d area = piece.face_area_vector(f);
+        if (area.norm() < 1e-14) continue;
+        const Eigen::Vector3d n = area.normalized();
+        planes.push_back({n.x(), n.y(), n.z(), n.dot(piece.vertices.row(piece.faces(f, 0)).transpose())});
+      }
+      if (!planes.empty()) piece_planes.push_back(std::move(planes));
+    }
+  // How far the hand at q breaks the retry limits: the larger of (deepest crossing / its limit) and, with
+  // `pieces`, (deepest point inside a piece / its limit); above 1 the attempt is made again.
+  const auto violation = [&](const Eigen::VectorXd& q, HandData& data, bool pieces) {
     forward_kinematics(hand, data, hand.full_from_independent(q));
-    Eigen::VectorXd r(crossing_check->num_residuals(hand, 0));
-    crossing_check->evaluate(TermInput{hand, data, q, object.field, {}}, r, nullptr);
-    return r.size() > 0 ? r.maxCoeff() : 0.0;
+    double crossing = 0.0, sunk = 0.0;
+    if (crossing_check) {
+      Eigen::VectorXd r(crossing_check->num_residuals(hand, 0));
+      crossing_check->evaluate(TermInput{hand, data, q, object.field, {}}, r, nullptr);
+      if (r.size() > 0) crossing = r.maxCoeff();
+    }
+    if (pieces)
+      for (const LinkPoint& probe : probes) {
+        const Eigen::Vector3d p_W = data.X_WL[probe.link] * probe.p_L;
+        for (const std::vector<Eigen::Vector4d>& planes : piece_planes) {
+          double depth = std::numeric_limits<double>::infinity();
+          for (const Eigen::Vector4d& plane : planes) {
+            depth = std::min(depth, plane[3] - plane.head<3>().dot(p_W));
+            if (depth <= sunk) break;
+          }
+          sunk = std::max(sunk, depth);
+        }
+      }
+    return std::max(crossing / options.retry.max_self_penetration,
+                    sunk / options.retry.max_piece_penetration);
   };
   const ContactCandidates candidates =
       options.contact_file.empty()
@@ -275,8 +312,8 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   std::mutex progress_mutex;
   int finished = 0;
 
-  // One attempt at grasp `index` from the seed `attempt_seed`; returns its deepest crossing (m) at the grasp
-  // and the pre-grasp.
+  // One attempt at grasp `index` from the seed `attempt_seed`; returns how far it breaks the retry limits at
+  // the grasp and the pre-grasp (0 without retries; above 1: make it again).
   const auto attempt_grasp = [&](int index, std::uint64_t attempt_seed, SynthesizedGrasp& grasp) {
     Random random(attempt_seed);
     HandData data(hand);
@@ -353,32 +390,34 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     grasp.terms = current.term_values;
     measure_contact_gap_and_penetration(hand, object.field, contacts, data, grasp);
     add_closing_poses(hand, object.field, contacts, options.closing_poses, grasp);
-    // The strict test checks the hand at the pre-grasp as well as at the grasp.
-    double depth = deepest_crossing(q, data);
+    if (!retrying) return 0.0;
+    // The strict test checks crossed fingers at the pre-grasp and the grasp, and the hand sunk into the
+    // pieces where it starts, at the pre-grasp (at the grasp the contacts press into them).
+    double worst = violation(q, data, false);
     if (grasp.q_pregrasp.size() > 0)
-      depth = std::max(depth, deepest_crossing(hand.independent_from_full(grasp.q_pregrasp), data));
-    return depth;
+      worst = std::max(worst, violation(hand.independent_from_full(grasp.q_pregrasp), data, true));
+    return worst;
   };
 
   auto make_grasp = [&](int index) {
     SynthesizedGrasp& grasp = result.grasps[index];
     const std::uint64_t seed =
         split_seed(options.seed, options.first_index + static_cast<std::uint64_t>(index));
-    // Attempt 0 draws from the grasp's seed, attempt a > 0 from split_seed(seed, a); the first without
-    // crossed fingers is kept, else the attempt with the shallowest crossing.
-    double kept_depth = std::numeric_limits<double>::infinity();
+    // Attempt 0 draws from the grasp's seed, attempt a > 0 from split_seed(seed, a); the first within the
+    // retry limits is kept, else the attempt that breaks them least.
+    double kept_violation = std::numeric_limits<double>::infinity();
     for (int attempt = 0; attempt < options.retry.max_attempts; ++attempt) {
       SynthesizedGrasp candidate;
-      double depth = attempt_grasp(
+      double broken = attempt_grasp(
           index, attempt == 0 ? seed : split_seed(seed, static_cast<std::uint64_t>(attempt)), candidate);
-      if (!std::isfinite(depth)) depth = std::numeric_limits<double>::infinity();
-      if (attempt == 0 || depth < kept_depth) {
+      if (!std::isfinite(broken)) broken = std::numeric_limits<double>::infinity();
+      if (attempt == 0 || broken < kept_violation) {
         grasp = std::move(candidate);
         grasp.attempt = attempt;
-        kept_depth = depth;
+        kept_violation = broken;
       }
       grasp.attempts = attempt + 1;
-      if (depth <= options.retry.max_self_penetration) break;
+      if (broken <= 1.0) break;
     }
     grasp.seed = seed;
     if (progress) {

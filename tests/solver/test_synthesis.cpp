@@ -30,6 +30,17 @@ struct CentredSphere {
   SynthesisObject object{field, sphere_surface(Eigen::Vector3d::Zero(), 0.04, 2048)};
 };
 
+// The ContactDB apple with its cached distance grid and 2048 surface samples.
+struct ContactDbApple {
+  ObjectModel model =
+      ObjectModel::from_mesh_file(testing::shared_assets() / "objects/contactdb/apple/apple.stl");
+  ObjectModelField field{model, DistanceMode::kCached};
+  SynthesisObject object{field, [this] {
+                           Random random(1);
+                           return model.sample_surface(2048, random);
+                         }()};
+};
+
 double median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
   return values[values.size() / 2];
@@ -119,11 +130,9 @@ double deepest_crossing(const HandModel& hand, const ObjectField& field, const S
 // crossed meaning 2 mm here).
 TEST(Synthesis, GraspsWithCrossedFingersAreMadeAgain) {
   const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[5].second);
-  const ObjectModel apple =
-      ObjectModel::from_mesh_file(testing::shared_assets() / "objects/contactdb/apple/apple.stl");
-  const ObjectModelField field(apple, DistanceMode::kCached);
-  Random random(1);
-  const SynthesisObject object{field, apple.sample_surface(2048, random)};
+  const ContactDbApple apple;
+  const ObjectModelField& field = apple.field;
+  const SynthesisObject& object = apple.object;
   SynthesisOptions options;
   options.num_grasps = 12;
   options.retry.max_attempts = 1;
@@ -156,16 +165,46 @@ TEST(Synthesis, GraspsWithCrossedFingersAreMadeAgain) {
   EXPECT_THROW(synthesize(hand, object, options), InputError);
 }
 
+// The simulator's convex pieces, where the energy does not see them: a 1 m cube around the sphere holds
+// every pre-grasp metres deep, so every grasp is made again up to the limit; a cube far away holds none, and
+// the grasps are those of a run without pieces, bit for bit (Allegro, the 4 cm sphere).
+TEST(Synthesis, GraspsSunkIntoTheSimulatedPiecesAreMadeAgain) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const CentredSphere sphere;
+  SynthesisOptions options;
+  options.num_grasps = 6;
+  options.link_penetration = false;  // the pieces alone decide
+  const SynthesisResult plain = synthesize(hand, sphere.object, options);
+  const std::vector<TriangleMesh> around = {Shape::box(Eigen::Vector3d::Constant(1.0)).tessellate()};
+  TriangleMesh far_away = Shape::box(Eigen::Vector3d::Constant(0.01)).tessellate();
+  far_away.vertices.col(0).array() += 5.0;
+  const SynthesisResult sunk =
+      synthesize(hand, SynthesisObject{sphere.field, sphere.object.surface, &around}, options);
+  const std::vector<TriangleMesh> far_pieces = {far_away};
+  const SynthesisResult clear =
+      synthesize(hand, SynthesisObject{sphere.field, sphere.object.surface, &far_pieces}, options);
+  for (int i = 0; i < options.num_grasps; ++i) {
+    EXPECT_EQ(plain.grasps[i].attempts, 1) << "grasp " << i;
+    EXPECT_EQ(sunk.grasps[i].attempts, options.retry.max_attempts) << "grasp " << i;
+    EXPECT_EQ(clear.grasps[i].attempts, 1) << "grasp " << i;
+    EXPECT_EQ(clear.grasps[i].q_full, plain.grasps[i].q_full) << "grasp " << i;
+    EXPECT_EQ(sunk.grasps[i].seed, plain.grasps[i].seed);
+  }
+  // Without closing poses there is no pre-grasp to check.
+  options.closing_poses.pregrasp_distance = 0.0;
+  const SynthesisResult no_pregrasp =
+      synthesize(hand, SynthesisObject{sphere.field, sphere.object.surface, &around}, options);
+  for (const SynthesizedGrasp& grasp : no_pregrasp.grasps) EXPECT_EQ(grasp.attempts, 1);
+}
+
 // The optional DFC rank term enters the energy only with a positive weight, and the energy recorded for it
 // is the term evaluated afresh at the grasp (Barrett on the ContactDB apple: three contacts, where about a
 // third of the grasps end with the term active).
 TEST(Synthesis, RankTermJoinsTheEnergyWithItsWeight) {
   const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[2].second);
-  const ObjectModel apple =
-      ObjectModel::from_mesh_file(testing::shared_assets() / "objects/contactdb/apple/apple.stl");
-  const ObjectModelField field(apple, DistanceMode::kCached);
-  Random random(1);
-  const SynthesisObject object{field, apple.sample_surface(2048, random)};
+  const ContactDbApple apple;
+  const ObjectModelField& field = apple.field;
+  const SynthesisObject& object = apple.object;
   SynthesisOptions options;
   options.num_grasps = 16;
   options.seed = 11;

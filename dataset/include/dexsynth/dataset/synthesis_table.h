@@ -25,7 +25,8 @@ struct SynthesisTarget {
   std::unique_ptr<ObjectModel> model;
   std::unique_ptr<ObjectModelField> field;
   SurfaceSamples surface;
-  SynthesisObject view() const { return {*field, surface}; }
+  /// With the model's convex pieces, which the simulator collides with (SynthesisObject::simulated_pieces).
+  SynthesisObject view() const { return {*field, surface, &model->convex_pieces().pieces}; }
 };
 
 /// The object of `source`, a mesh file or a procedural spec (sphere:0.04), in the frame synthesis uses.

@@ -17,6 +17,7 @@
 #include "dexsynth/energies/grasp_energy.h"
 #include "dexsynth/energies/hand_collision.h"
 #include "dexsynth/geometry/shape.h"
+#include "dexsynth/geometry/triangle_mesh.h"
 #include "dexsynth/solver/closing_poses.h"
 #include "dexsynth/solver/solvers.h"
 
@@ -27,6 +28,9 @@ namespace dexsynth {
 struct SynthesisObject {
   const ObjectField& field;
   SurfaceSamples surface;
+  /// The convex pieces the simulator collides with, in the field's frame (null: unknown). With them a grasp
+  /// whose hand sinks into them (RetryOptions::max_piece_penetration) is made again.
+  const std::vector<TriangleMesh>* simulated_pieces = nullptr;
 };
 
 struct PalmConstraint {
@@ -60,14 +64,16 @@ struct ExplorerOptions {
 
 enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
 
-/// A grasp whose fingers end crossed is synthesised again from a fresh start, up to `max_attempts` in all:
-/// the strict test fails hand-hand penetration above 1 cm, and the optimiser rarely uncrosses fingers it has
-/// crossed. Crossed: at the grasp or its pre-grasp, a point of a link's collision surface (48 spread per
-/// link) deeper than `max_self_penetration` inside the hull of a link the self-penetration term checks it
-/// against. Needs link_penetration (without it nothing is measured).
+/// A grasp that the strict test would fail before any force is applied is synthesised again from a fresh
+/// start, up to `max_attempts` in all: at the grasp or its pre-grasp, a point of a link's collision surface
+/// (48 spread per link) deeper than `max_self_penetration` inside the hull of a link the self-penetration
+/// term checks it against (crossed fingers; needs link_penetration), or deeper than `max_piece_penetration`
+/// inside one of the simulator's convex pieces (SynthesisObject::simulated_pieces). The optimiser rarely
+/// undoes either once made.
 struct RetryOptions {
-  int max_attempts = 3;                 ///< 1: no retries
-  double max_self_penetration = 0.005;  ///< m
+  int max_attempts = 3;                  ///< 1: no retries
+  double max_self_penetration = 0.005;   ///< m
+  double max_piece_penetration = 0.004;  ///< m: MuJoCo reads about 2.5 times deeper (docs/SYNTHESIS.md)
 };
 
 struct SynthesisOptions {
