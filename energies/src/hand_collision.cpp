@@ -31,20 +31,13 @@ double LinkHull::depth_above(const Eigen::Vector3d& p_L, double floor, Eigen::Ve
   return value;
 }
 
-namespace {
-
-LinkHull hull_of(const LinkGeometry& piece) {
-  const TriangleMesh mesh = piece.shape.tessellate(16);
-  Points3 points_L(mesh.num_vertices(), 3);
-  for (int v = 0; v < mesh.num_vertices(); ++v)
-    points_L.row(v) = (piece.X_LG * Eigen::Vector3d(mesh.vertices.row(v))).transpose();
-  const TriangleMesh hull = convex_hull_of(points_L);
+LinkHull half_spaces_of(const TriangleMesh& convex_mesh) {
   // One half-space per plane (the triangles of a flat side, a box face or a cylinder cap, share it), the
   // largest sides first: they are the likeliest to show a point outside, which ends depth_above early.
-  std::vector<int> order(hull.num_faces());
+  std::vector<int> order(convex_mesh.num_faces());
   std::iota(order.begin(), order.end(), 0);
-  std::vector<double> areas(hull.num_faces());
-  for (int f = 0; f < hull.num_faces(); ++f) areas[f] = hull.face_area_vector(f).norm();
+  std::vector<double> areas(convex_mesh.num_faces());
+  for (int f = 0; f < convex_mesh.num_faces(); ++f) areas[f] = convex_mesh.face_area_vector(f).norm();
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return areas[a] > areas[b]; });
   std::vector<Eigen::Vector3d> normals;
   std::vector<double> offsets;
@@ -52,8 +45,9 @@ LinkHull hull_of(const LinkGeometry& piece) {
   // that window is compared (a mesh link's hull has thousands of triangles; all pairs took seconds).
   std::multimap<double, size_t> kept_by_x;
   for (const int f : order) {
-    const Eigen::Vector3d n = hull.face_area_vector(f).normalized();
-    const double d = n.dot(Eigen::Vector3d(hull.vertices.row(hull.faces(f, 0))));
+    if (areas[f] < 1e-14) continue;  // a degenerate triangle has no normal
+    const Eigen::Vector3d n = convex_mesh.face_area_vector(f).normalized();
+    const double d = n.dot(Eigen::Vector3d(convex_mesh.vertices.row(convex_mesh.faces(f, 0))));
     bool seen = false;
     for (auto it = kept_by_x.lower_bound(n.x() - 1e-9);
          it != kept_by_x.end() && it->first <= n.x() + 1e-9 && !seen; ++it)
@@ -67,9 +61,19 @@ LinkHull hull_of(const LinkGeometry& piece) {
     out.normals_L.row(static_cast<Eigen::Index>(f)) = normals[f].transpose();
     out.offsets[static_cast<Eigen::Index>(f)] = offsets[f];
   }
-  out.centre_L = 0.5 * (hull.min_corner() + hull.max_corner());
-  out.radius = (hull.vertices.rowwise() - out.centre_L.transpose()).rowwise().norm().maxCoeff();
+  out.centre_L = 0.5 * (convex_mesh.min_corner() + convex_mesh.max_corner());
+  out.radius = (convex_mesh.vertices.rowwise() - out.centre_L.transpose()).rowwise().norm().maxCoeff();
   return out;
+}
+
+namespace {
+
+LinkHull hull_of(const LinkGeometry& piece) {
+  const TriangleMesh mesh = piece.shape.tessellate(16);
+  Points3 points_L(mesh.num_vertices(), 3);
+  for (int v = 0; v < mesh.num_vertices(); ++v)
+    points_L.row(v) = (piece.X_LG * Eigen::Vector3d(mesh.vertices.row(v))).transpose();
+  return half_spaces_of(convex_hull_of(points_L));
 }
 
 }  // namespace

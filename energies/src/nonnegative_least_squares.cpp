@@ -37,9 +37,12 @@ NonnegativeLeastSquaresResult solve_nonnegative_least_squares(const WrenchMatrix
   double value = objective(y, s);
   const int limit = 3 * n + 20;
   result.converged = false;
+  Matrix6d M;
+  bool M_is_current = false;  // M is the gram of s's active set (the answer's free_gram, when it ends so)
   while (result.iterations < limit) {
     ++result.iterations;
-    const Matrix6d M = active_gram(G, s, cost);
+    M = active_gram(G, s, cost);
+    M_is_current = true;
     const Wrench gradient = y - w + G * s.cwiseMax(0.0) / cost;
     if (gradient.norm() <= 1e-15 * (1.0 + w.norm())) {
       result.converged = true;
@@ -63,6 +66,7 @@ NonnegativeLeastSquaresResult solve_nonnegative_least_squares(const WrenchMatrix
     y = trial;
     value = trial_value;
     s.swap(s_trial);
+    M_is_current = same_piece;
     if (t == 1.0 && same_piece) {
       result.converged = true;
       break;
@@ -71,7 +75,7 @@ NonnegativeLeastSquaresResult solve_nonnegative_least_squares(const WrenchMatrix
   result.x = s.cwiseMax(0.0) / cost;
   for (int j = 0; j < n; ++j)
     if (s[j] > 0.0) result.free.push_back(j);
-  result.free_gram = active_gram(G, s, cost);
+  result.free_gram = M_is_current ? M : active_gram(G, s, cost);
   return result;
 }
 

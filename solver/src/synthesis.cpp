@@ -262,20 +262,11 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   }
   std::optional<SelfPenetrationTerm> crossing_check;
   if (retrying && link_penetration) crossing_check.emplace(*link_penetration->collision, probes);
-  // Each piece as its face planes (outward unit normal n, offset n . v): a point is inside by
-  // min over faces of (offset - n . p) when that is positive.
-  std::vector<std::vector<Eigen::Vector4d>> piece_planes;
+  std::vector<LinkHull> piece_hulls;  // in the object's frame, the world of synthesis
   if (retrying && object.simulated_pieces)
-    for (const TriangleMesh& piece : *object.simulated_pieces) {
-      std::vector<Eigen::Vector4d> planes;
-      for (int f = 0; f < piece.num_faces(); ++f) {
-        const Eigen::Vector3d area = piece.face_area_vector(f);
-        if (area.norm() < 1e-14) continue;
-        const Eigen::Vector3d n = area.normalized();
-        planes.push_back({n.x(), n.y(), n.z(), n.dot(piece.vertices.row(piece.faces(f, 0)).transpose())});
-      }
-      if (!planes.empty()) piece_planes.push_back(std::move(planes));
-    }
+    for (const TriangleMesh& piece : *object.simulated_pieces)
+      if (LinkHull hull = half_spaces_of(piece); hull.offsets.size() > 0)
+        piece_hulls.push_back(std::move(hull));
   // How far the hand at q breaks the retry limits: the larger of (deepest crossing / its limit) and, with
   // `pieces`, (deepest point inside a piece / its limit); above 1 the attempt is made again.
   const auto violation = [&](const Eigen::VectorXd& q, HandData& data, bool pieces) {
@@ -289,14 +280,9 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     if (pieces)
       for (const LinkPoint& probe : probes) {
         const Eigen::Vector3d p_W = data.X_WL[probe.link] * probe.p_L;
-        for (const std::vector<Eigen::Vector4d>& planes : piece_planes) {
-          double depth = std::numeric_limits<double>::infinity();
-          for (const Eigen::Vector4d& plane : planes) {
-            depth = std::min(depth, plane[3] - plane.head<3>().dot(p_W));
-            if (depth <= sunk) break;
-          }
-          sunk = std::max(sunk, depth);
-        }
+        for (const LinkHull& hull : piece_hulls)
+          if ((p_W - hull.centre_L).squaredNorm() <= hull.radius * hull.radius)
+            sunk = std::max(sunk, hull.depth_above(p_W, sunk, nullptr));
       }
     return std::max(crossing / options.retry.max_self_penetration,
                     sunk / options.retry.max_piece_penetration);

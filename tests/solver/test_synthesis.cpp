@@ -131,15 +131,13 @@ double deepest_crossing(const HandModel& hand, const ObjectField& field, const S
 TEST(Synthesis, GraspsWithCrossedFingersAreMadeAgain) {
   const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[5].second);
   const ContactDbApple apple;
-  const ObjectModelField& field = apple.field;
-  const SynthesisObject& object = apple.object;
   SynthesisOptions options;
   options.num_grasps = 12;
   options.retry.max_attempts = 1;
-  const SynthesisResult once = synthesize(hand, object, options);
+  const SynthesisResult once = synthesize(hand, apple.object, options);
   options.retry.max_attempts = 3;
   options.retry.max_self_penetration = 0.002;  // below the default 5 mm, so that a dozen grasps retry some
-  const SynthesisResult retried = synthesize(hand, object, options);
+  const SynthesisResult retried = synthesize(hand, apple.object, options);
   const double limit = options.retry.max_self_penetration;
   int made_again = 0;
   for (int i = 0; i < options.num_grasps; ++i) {
@@ -147,7 +145,7 @@ TEST(Synthesis, GraspsWithCrossedFingersAreMadeAgain) {
     const SynthesizedGrasp& kept = retried.grasps[i];
     EXPECT_EQ(first.attempts, 1);
     EXPECT_EQ(kept.seed, first.seed);
-    const double first_depth = deepest_crossing(hand, field, first);
+    const double first_depth = deepest_crossing(hand, apple.field, first);
     if (kept.attempts == 1) {
       EXPECT_EQ(kept.q_full, first.q_full) << "grasp " << i;
       EXPECT_LE(first_depth, limit) << "grasp " << i;
@@ -155,14 +153,14 @@ TEST(Synthesis, GraspsWithCrossedFingersAreMadeAgain) {
     }
     ++made_again;
     EXPECT_GT(first_depth, limit) << "grasp " << i << " was made again without crossed fingers";
-    const double kept_depth = deepest_crossing(hand, field, kept);
+    const double kept_depth = deepest_crossing(hand, apple.field, kept);
     EXPECT_TRUE(kept_depth <= limit || kept.attempts == 3) << "grasp " << i;
     EXPECT_LE(kept_depth, first_depth) << "grasp " << i;
     EXPECT_EQ(kept.attempt == 0, kept.q_full == first.q_full) << "grasp " << i;
   }
   EXPECT_GT(made_again, 0) << "no grasp of this set needed another attempt: the test tests nothing";
   options.retry.max_attempts = 0;
-  EXPECT_THROW(synthesize(hand, object, options), InputError);
+  EXPECT_THROW(synthesize(hand, apple.object, options), InputError);
 }
 
 // The simulator's convex pieces, where the energy does not see them: a 1 m cube around the sphere holds
@@ -203,18 +201,16 @@ TEST(Synthesis, GraspsSunkIntoTheSimulatedPiecesAreMadeAgain) {
 TEST(Synthesis, RankTermJoinsTheEnergyWithItsWeight) {
   const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[2].second);
   const ContactDbApple apple;
-  const ObjectModelField& field = apple.field;
-  const SynthesisObject& object = apple.object;
   SynthesisOptions options;
   options.num_grasps = 16;
   options.seed = 11;
   // Without the wrench term, as DexGraspNet: with it every final contact set here is of full rank, and the
   // rank term is zero at every grasp (measured: 0 of 16), which would leave the comparison below empty.
   options.weights.wrench_resistance = 0.0;
-  const SynthesisResult without = synthesize(hand, object, options);
+  const SynthesisResult without = synthesize(hand, apple.object, options);
   EXPECT_EQ(std::count(without.term_names.begin(), without.term_names.end(), "force_closure_rank"), 0);
   options.weights.force_closure_rank = 1e3;
-  const SynthesisResult with = synthesize(hand, object, options);
+  const SynthesisResult with = synthesize(hand, apple.object, options);
   const auto found = std::find(with.term_names.begin(), with.term_names.end(), "force_closure_rank");
   ASSERT_NE(found, with.term_names.end());
   const size_t column = found - with.term_names.begin();
@@ -227,7 +223,7 @@ TEST(Synthesis, RankTermJoinsTheEnergyWithItsWeight) {
     forward_kinematics(hand, data, grasp.q_full);
     const std::vector<LinkPoint> contacts = candidates.select(grasp.contacts);
     Eigen::VectorXd r(6);
-    ForceClosureRankTerm().evaluate(TermInput{hand, data, q, field, contacts}, r, nullptr);
+    ForceClosureRankTerm().evaluate(TermInput{hand, data, q, apple.field, contacts}, r, nullptr);
     active += r.squaredNorm() > 0.0;
     EXPECT_NEAR(grasp.terms[column], 1e3 * r.squaredNorm(), 1e-9 * std::max(1.0, grasp.terms[column]));
   }

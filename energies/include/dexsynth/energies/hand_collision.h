@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "dexsynth/energies/terms.h"
+#include "dexsynth/geometry/triangle_mesh.h"
 
 namespace dexsynth {
 
@@ -25,6 +26,10 @@ struct LinkHull {
   /// it (most probes near a link are outside it, and a face or two says so). `normal_L` is set only then.
   double depth_above(const Eigen::Vector3d& p_L, double floor, Eigen::Vector3d* normal_L) const;
 };
+
+/// The half-spaces of a closed convex mesh (outward-wound), coplanar triangles merged into one face, the
+/// largest faces first; degenerate triangles are skipped.
+LinkHull half_spaces_of(const TriangleMesh& convex_mesh);
 
 class HandCollisionModel {
  public:

@@ -19,8 +19,8 @@ using Wrench = Eigen::Matrix<double, 6, 1>;
 struct NonnegativeLeastSquaresResult {
   Eigen::VectorXd x;
   std::vector<int> free;  ///< indices of the positive entries of x, ascending
-  /// cost I + G_F G_F^T on the final free set: with it (cost I + G_F^T G_F)^-1 y =
-  /// (y - G_F^T M^-1 G_F y) / cost, which the wrench term's Jacobian needs.
+  /// cost I + G_F G_F^T on the final free set: the Hessian (times cost) of the dual at the solution, and
+  /// with it (cost I + G_F^T G_F)^-1 y = (y - G_F^T M^-1 G_F y) / cost on the free set.
   Eigen::Matrix<double, 6, 6> free_gram = Eigen::Matrix<double, 6, 6>::Zero();
   int iterations = 0;
   bool converged = true;  ///< false when the iteration limit (3 x columns + 20) was reached
