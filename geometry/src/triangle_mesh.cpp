@@ -19,6 +19,7 @@
 #include <assimp/Importer.hpp>
 
 #include "dexsynth/core/error.h"
+#include "mesh_file_detail.h"
 
 namespace dexsynth {
 
@@ -63,20 +64,21 @@ TriangleMesh merge_meshes(const std::vector<TriangleMesh>& meshes) {
   return merged;
 }
 
-namespace {
+namespace detail {
 
-/// No graspable object, in any unit, reaches a million units from its origin; a coordinate that does is a
-/// corrupt file, and left in it would make every later step (hull, volume, distance grid) meaningless
-/// (1e30 turns a cube "flat" in double precision) or exhaust memory.
-constexpr double kMaxCoordinate = 1e6;
-
-void require_within_range(const Eigen::Vector3d& p, const std::string& what) {
-  if (p.cwiseAbs().maxCoeff() <= kMaxCoordinate) return;
+void require_usable_vertex(const Eigen::Vector3d& vertex, const std::string& what) {
+  require_input(vertex.allFinite(), what + " is not finite (NaN or infinity)");
+  constexpr double kMaxCoordinate = 1e6;
+  if (vertex.cwiseAbs().maxCoeff() <= kMaxCoordinate) return;
   std::ostringstream text;
-  text << what << " at (" << p.x() << ", " << p.y() << ", " << p.z() << ") is beyond +-" << kMaxCoordinate
-       << " (a corrupt file, or wrong units)";
+  text << what << " at (" << vertex.x() << ", " << vertex.y() << ", " << vertex.z() << ") is beyond +-"
+       << kMaxCoordinate << " (a corrupt file, or wrong units)";
   throw InputError(text.str());
 }
+
+}  // namespace detail
+
+namespace {
 
 void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent_transform,
                     const Eigen::Vector3d& scale, const std::string& file,
@@ -89,10 +91,7 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
     for (unsigned v = 0; v < source.mNumVertices; ++v) {
       const aiVector3D p = transform * source.mVertices[v];
       piece.vertices.row(v) = Eigen::Vector3d(p.x * scale.x(), p.y * scale.y(), p.z * scale.z());
-      require_input(piece.vertices.row(v).allFinite(), "mesh '" + file + "': vertex " + std::to_string(v) +
-                                                           " of piece '" + source.mName.C_Str() +
-                                                           "' is not finite (NaN or infinity)");
-      require_within_range(
+      detail::require_usable_vertex(
           piece.vertices.row(v).transpose(),
           "mesh '" + file + "': vertex " + std::to_string(v) + " of piece '" + source.mName.C_Str() + "'");
     }
@@ -118,44 +117,6 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
     collect_pieces(scene, *node.mChildren[c], transform, scale, file, pieces);
 }
 
-/// Throws unless the file starts with a PLY header that ends, and whose elements fit in the file: assimp
-/// 5.2.5 loops for ever on a header without its "end_header" line (fuzz_mesh_ply found one of 173 bytes),
-/// and allocates what an element's count claims (one of 246 bytes claimed 5.6e36 vertices: a 46 GB
-/// allocation). An element with a property takes at least one byte per entry in every PLY format.
-void require_ply_header(const std::filesystem::path& path, const std::string& file) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  require_input(std::getline(in, line) && line.substr(0, 3) == "ply", "mesh '" + file + "': not a PLY file");
-  std::error_code error;
-  const std::uintmax_t bytes = std::filesystem::file_size(path, error);
-  std::string element;
-  std::uintmax_t count = 0;
-  for (int lines = 0; lines < 10000 && std::getline(in, line); ++lines) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line == "end_header") return;
-    std::istringstream words(line);
-    std::string keyword;
-    words >> keyword;
-    if (keyword == "element") {
-      std::string count_text;
-      words >> element >> count_text;
-      const bool digits = !count_text.empty() && count_text.size() <= 19 &&
-                          count_text.find_first_not_of("0123456789") == std::string::npos;
-      require_input(digits, "mesh '" + file + "': the PLY header's element '" + element + "' has count '" +
-                                count_text + "' (not a count this reader takes)");
-      count = std::stoull(count_text);
-    } else if (keyword == "property" && !element.empty()) {
-      require_input(error || count <= bytes, "mesh '" + file + "': the PLY header's element '" + element +
-                                                 "' claims " + std::to_string(count) +
-                                                 " entries, more than the file's " + std::to_string(bytes) +
-                                                 " bytes can hold (a truncated or corrupt file)");
-      element.clear();
-    }
-  }
-  throw InputError("mesh '" + file +
-                   "': the PLY header has no 'end_header' line (a truncated or corrupt file)");
-}
-
 /// A small OBJ reader for files assimp refuses, such as the YCB meshes whose faces name texture coordinates
 /// (f v/vt/vn) after the vt lines were stripped: reads `v` and `f` (vertex indices only, polygons as fans),
 /// and starts a piece at every `o` or `g`.
@@ -179,9 +140,7 @@ std::vector<TriangleMesh> read_obj_vertices_and_faces(const std::filesystem::pat
       require_input(static_cast<bool>(fields >> p.x() >> p.y() >> p.z()),
                     where + ": 'v' needs three numbers");
       p = p.cwiseProduct(scale);
-      require_input(p.allFinite(), where + ": vertex " + std::to_string(vertices.size()) +
-                                       " is not finite (NaN or infinity)");
-      require_within_range(p, where + ": vertex " + std::to_string(vertices.size()));
+      detail::require_usable_vertex(p, where + ": vertex " + std::to_string(vertices.size()));
       vertices.push_back(p);
     } else if (tag == "o" || tag == "g") {
       if (!piece_faces.back().empty()) piece_faces.emplace_back(), piece_names.emplace_back();
@@ -239,13 +198,17 @@ std::vector<TriangleMesh> load_mesh_pieces(const std::filesystem::path& path, co
 
   std::string extension = path.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (extension == ".ply") require_ply_header(path, file);
+  if (extension == ".ply") {
+    std::vector<TriangleMesh> pieces = detail::read_ply(path, scale);
+    require_input(!pieces.empty(), "mesh '" + file + "': contains no triangles");
+    return pieces;
+  }
 
   Assimp::Importer importer;
   // No vertex joining here: assimp's version also splits on normals and UVs, and it would reorder
   // vertices relative to the file; cleaning is the ObjectModel's job.
   // Validated before it is triangulated: assimp 5.2.5's triangulation aborts the process (ai_assert) on a
-  // face without vertices, which a truncated PLY gives (fuzz_mesh_ply). Triangulating after the check
+  // face without vertices, which a truncated PLY gave (fuzz_mesh_ply). Triangulating after the check
   // gives the same meshes as the two steps asked of ReadFile together.
   const aiScene* scene = importer.ReadFile(file, aiProcess_ValidateDataStructure);
   if (scene != nullptr && scene->mRootNode != nullptr) {

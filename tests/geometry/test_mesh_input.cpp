@@ -1,5 +1,8 @@
 // Mesh files in every supported format, bad input with clear errors, and the clean-up steps.
 
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -11,6 +14,7 @@
 #include "dexsynth/geometry/mesh_repair.h"
 #include "dexsynth/geometry/object_model.h"
 #include "dexsynth/geometry/procedural.h"
+#include "test_support.h"
 
 namespace dexsynth {
 namespace {
@@ -192,6 +196,206 @@ TEST(MeshInput, BadInputGivesClearErrors) {
   bad = load_mesh(write_file("tetra3.obj", kTetraObj));
   bad.faces(1, 2) = 17;
   EXPECT_NE(error_of([&] { ObjectModel::from_mesh(bad, "my mesh"); }).find("vertex 17"), std::string::npos);
+}
+
+// How a test writes a PLY, independently of the reader: one scalar type for the coordinates, extra
+// properties and elements that the reader must read past, and the face list's count and index types.
+struct PlyLayout {
+  std::string format = "ascii";  // or binary_little_endian, binary_big_endian
+  std::string coordinate = "double";
+  std::string list_count = "uchar";
+  std::string list_index = "int";
+  bool extras = false;  // normals and a colour per vertex, an 'edge' element, a texture list per face
+};
+
+void put_binary(std::string& out, const void* value, int size, bool big_endian) {
+  std::string bytes(static_cast<const char*>(value), size);
+  if (big_endian) std::reverse(bytes.begin(), bytes.end());
+  out += bytes;
+}
+
+/// `value` written as PLY type `type` (the names of PlyLayout) in `layout`'s format.
+void put_value(std::string& out, double value, const std::string& type, const PlyLayout& layout) {
+  if (layout.format == "ascii") {
+    char text[40];
+    std::snprintf(text, sizeof text, "%.17g ", value);
+    out += text;
+    return;
+  }
+  const bool big = layout.format == "binary_big_endian";
+  if (type == "double" || type == "float64") {
+    put_binary(out, &value, 8, big);
+  } else if (type == "float" || type == "float32") {
+    const float v = static_cast<float>(value);
+    put_binary(out, &v, 4, big);
+  } else if (type == "uchar" || type == "uint8") {
+    const std::uint8_t v = static_cast<std::uint8_t>(value);
+    put_binary(out, &v, 1, big);
+  } else if (type == "ushort" || type == "uint16") {
+    const std::uint16_t v = static_cast<std::uint16_t>(value);
+    put_binary(out, &v, 2, big);
+  } else if (type == "int" || type == "int32") {
+    const std::int32_t v = static_cast<std::int32_t>(value);
+    put_binary(out, &v, 4, big);
+  } else if (type == "uint" || type == "uint32") {
+    const std::uint32_t v = static_cast<std::uint32_t>(value);
+    put_binary(out, &v, 4, big);
+  } else {
+    ADD_FAILURE() << "put_value: no type " << type;
+  }
+}
+
+/// `polygons` over `vertices` as a PLY file of `layout`.
+std::string ply_file(const Points3& vertices, const std::vector<std::vector<int>>& polygons,
+                     const PlyLayout& layout) {
+  const auto& c = layout.coordinate;
+  std::string out = "ply\r\nformat " + layout.format + " 1.0\r\ncomment written by test_mesh_input\r\n";
+  out += "element vertex " + std::to_string(vertices.rows()) + "\nproperty " + c + " x\n";
+  if (layout.extras) out += "property float nx\nproperty float ny\nproperty float nz\nproperty uchar red\n";
+  out += "property " + c + " y\nproperty " + c + " z\n";
+  if (layout.extras) out += "element edge 2\nproperty int vertex1\nproperty int vertex2\n";
+  out += "element face " + std::to_string(polygons.size()) + "\n";
+  if (layout.extras) out += "property list uchar float texcoord\n";
+  out += "property list " + layout.list_count + " " + layout.list_index + " vertex_indices\nend_header\n";
+  for (Eigen::Index v = 0; v < vertices.rows(); ++v) {
+    put_value(out, vertices(v, 0), c, layout);
+    if (layout.extras)
+      for (const auto& [value, type] : std::vector<std::pair<double, std::string>>{
+               {0.25, "float"}, {-0.5, "float"}, {1.0, "float"}, {200, "uchar"}})
+        put_value(out, value, type, layout);
+    put_value(out, vertices(v, 1), c, layout);
+    put_value(out, vertices(v, 2), c, layout);
+    if (layout.format == "ascii") out += "\n";
+  }
+  if (layout.extras)
+    for (int edge = 0; edge < 2; ++edge) {
+      put_value(out, edge, "int", layout);
+      put_value(out, edge + 1, "int", layout);
+    }
+  for (const std::vector<int>& polygon : polygons) {
+    if (layout.extras) {
+      put_value(out, 2, "uchar", layout);
+      put_value(out, 0.5, "float", layout);
+      put_value(out, 0.75, "float", layout);
+    }
+    put_value(out, static_cast<double>(polygon.size()), layout.list_count, layout);
+    for (int index : polygon) put_value(out, index, layout.list_index, layout);
+    if (layout.format == "ascii") out += "\n";
+  }
+  return out;
+}
+
+// dexsynth's own PLY reader against assimp's STL reader: a real object, read by assimp from its STL, written
+// as PLY in each encoding and with properties and elements to read past, reads back as the same triangles
+// (exactly where the coordinates are doubles, to float precision where they are floats).
+TEST(MeshInput, PlyInEveryEncodingReadsTheSameTrianglesAsTheStl) {
+  const TriangleMesh stl = load_mesh(testing::shared_assets() / "objects/contactdb/apple/apple.stl");
+  ASSERT_GT(stl.num_faces(), 100);
+  std::vector<std::vector<int>> triangles;
+  for (int f = 0; f < stl.num_faces(); ++f)
+    triangles.push_back({stl.faces(f, 0), stl.faces(f, 1), stl.faces(f, 2)});
+  std::vector<PlyLayout> layouts(6);
+  layouts[1].format = "binary_little_endian";
+  layouts[1].extras = true;
+  layouts[2].format = "binary_big_endian";
+  layouts[2].coordinate = "float64";
+  layouts[2].list_count = "ushort";
+  layouts[2].list_index = "uint";
+  layouts[3].extras = true;
+  layouts[3].list_index = "uint32";
+  layouts[4].format = "binary_little_endian";
+  layouts[4].coordinate = "float";
+  layouts[5].format = "binary_big_endian";
+  layouts[5].coordinate = "float32";
+  layouts[5].extras = true;
+  for (std::size_t l = 0; l < layouts.size(); ++l) {
+    const PlyLayout& layout = layouts[l];
+    SCOPED_TRACE(layout.format + " " + layout.coordinate + " list " + layout.list_count + " " +
+                 layout.list_index + (layout.extras ? " with extras" : ""));
+    const TriangleMesh ply = load_mesh(
+        write_file("apple_" + std::to_string(l) + ".ply", ply_file(stl.vertices, triangles, layout)));
+    ASSERT_EQ(ply.num_vertices(), stl.num_vertices());
+    ASSERT_EQ(ply.faces, stl.faces);
+    const bool floats = layout.coordinate == "float" || layout.coordinate == "float32";
+    EXPECT_LE((ply.vertices - stl.vertices).cwiseAbs().maxCoeff(), floats ? 1e-7 : 0.0);
+  }
+  // Scaled as the other readers scale.
+  const TriangleMesh millimetres =
+      load_mesh(write_file("apple_mm.ply", ply_file(stl.vertices, triangles, layouts[1])),
+                Eigen::Vector3d::Constant(1000.0));
+  EXPECT_LE((millimetres.vertices - 1000.0 * stl.vertices).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+// Polygons become fans: a unit cube of six quads holds volume 1 (closed form), and reads as assimp reads the
+// same quads from an OBJ.
+TEST(MeshInput, PlyPolygonsAreFans) {
+  Points3 corners(8, 3);
+  for (int v = 0; v < 8; ++v) corners.row(v) << (v & 1), ((v >> 1) & 1), ((v >> 2) & 1);
+  const std::vector<std::vector<int>> quads = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                               {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  std::string obj;
+  for (int v = 0; v < 8; ++v)
+    obj += "v " + std::to_string(corners(v, 0)) + " " + std::to_string(corners(v, 1)) + " " +
+           std::to_string(corners(v, 2)) + "\n";
+  for (const auto& quad : quads)
+    obj += "f " + std::to_string(quad[0] + 1) + " " + std::to_string(quad[1] + 1) + " " +
+           std::to_string(quad[2] + 1) + " " + std::to_string(quad[3] + 1) + "\n";
+  const ObjectModel from_ply =
+      ObjectModel::from_mesh_file(write_file("cube.ply", ply_file(corners, quads, {})), quick());
+  const ObjectModel from_obj = ObjectModel::from_mesh_file(write_file("cube.obj", obj), quick());
+  EXPECT_EQ(from_ply.mesh().num_faces(), 12);
+  EXPECT_TRUE(from_ply.report().watertight());
+  EXPECT_NEAR(from_ply.mass_properties().volume, 1.0, 1e-12);
+  EXPECT_NEAR(from_obj.mass_properties().volume, 1.0, 1e-12);
+  EXPECT_NEAR(from_ply.mesh().surface_area(), from_obj.mesh().surface_area(), 1e-12);
+}
+
+// Every malformed PLY is refused naming the file and what broke: the header line, or the element, the entry
+// and the property.
+TEST(MeshInput, BadPlyNamesTheElementEntryAndProperty) {
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+      "end_header\n";
+  const std::string vertices = "0 0 0\n1 0 0\n0 1 0\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {header + vertices + "3 0 1", "face 0, property 'vertex_indices': the file ends here"},
+      {header + vertices + "3 0 1 7\n", "face 0 refers to vertex 7 but the file has 3 vertices"},
+      {header + "0 0 0\n1 abc 0\n0 1 0\n3 0 1 2\n", "vertex 1, property 'y': 'abc' is not a number"},
+      {header + vertices + "-3 0 1 2\n", "face 0, property 'vertex_indices': '-3' is not an integer"},
+      {header + vertices + "3 0 1.5 2\n", "'1.5' is not an integer of the declared type"},
+      {header + "0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n", "vertex 1 is not finite"},
+      {header + "0 0 0\n1e9 0 0\n0 1 0\n3 0 1 2\n", "vertex 1 at (1e+09, 0, 0) is beyond"},
+      {"ply\nformat binary_middle_endian 1.0\nend_header\n", "format 'binary_middle_endian' is not ascii"},
+      {"ply\nformat ascii 1.0\nelement vertex 1\nproperty half x\nend_header\n", "type 'half' is not one of"},
+      {"ply\nformat ascii 1.0\nproperty float x\nend_header\n", "a property before any element"},
+      {"ply\nformat ascii 1.0\nelement vertex 1\nproperty list float int x\nend_header\n1 0\n",
+       "a list's count type 'float' is not an integer type"},
+      {"ply\nelement vertex 0\nend_header\n", "has no 'format' line"},
+      {"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n0 0\n",
+       "lacks one of the scalar properties x, y, z"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+       "end_header\n" +
+           vertices,
+       "contains no triangles"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+       "element face 1\nproperty list uchar float vertex_indices\nend_header\n" +
+           vertices + "3 0 1 2\n",
+       "no integer list 'vertex_indices'"},
+      {"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nbogus line\nend_header\n",
+       "line 5 ('bogus line'): 'bogus' is not format, element"},
+      {"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+       "property float z\nend_header\n" +
+           std::string(20, '\0'),
+       "claims 3 entries, more than the file's 20 bytes"},
+      {"plx\nformat ascii 1.0\nend_header\n", "not a PLY file"},
+  };
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const std::filesystem::path path = write_file("bad_" + std::to_string(c) + ".ply", cases[c].first);
+    const std::string message = error_of([&] { load_mesh(path); });
+    EXPECT_NE(message.find("mesh '" + path.string() + "'"), std::string::npos) << message;
+    EXPECT_NE(message.find(cases[c].second), std::string::npos) << "case " << c << ": " << message;
+  }
 }
 
 TriangleMesh tetrahedron() {

@@ -51,21 +51,30 @@ TEST(ReaderRegressions, StlWithAMalformedNumberIsUnreadable) {
 }
 
 // A truncated PLY (a face promised, none given): assimp's triangulation aborted the process on it
-// (ai_assert, status 134 from `dexsynth object info`); now refused before triangulating.
+// (ai_assert, status 134 from `dexsynth object info`). dexsynth's own PLY reader refuses it from its header:
+// three vertices cannot fit in the 12 bytes that follow it.
 TEST(ReaderRegressions, TruncatedPlyIsRefusedNotAborted) {
   const std::filesystem::path file = kFolder / "assimp_abort_truncated.ply";
   const std::string message = refusal([&] { load_mesh(file); });
   EXPECT_NE(message.find(file.string()), std::string::npos) << message;
-  EXPECT_NE(message.find("face 0"), std::string::npos) << message;
+  EXPECT_NE(message.find("element 'vertex' claims 3 entries, more than the file's 12 bytes"),
+            std::string::npos)
+      << message;
 }
 
 // A PLY header without its end_header line (fuzz_mesh_ply): assimp looped for ever on it (`object info`
-// hung); now refused before assimp reads it.
+// hung). dexsynth's own reader stops at its first line that is no PLY keyword.
 TEST(ReaderRegressions, PlyHeaderWithoutEndIsRefusedNotHung) {
   const std::filesystem::path file = kFolder / "assimp_hang_ply_header.ply";
   const std::string message = refusal([&] { load_mesh(file); });
   EXPECT_NE(message.find(file.string()), std::string::npos) << message;
-  EXPECT_NE(message.find("no 'end_header' line"), std::string::npos) << message;
+  EXPECT_NE(message.find("line 7 ('e/ement face 1'): 'e/ement' is not format, element"), std::string::npos)
+      << message;
+  const std::filesystem::path endless =
+      std::filesystem::temp_directory_path() / "dexsynth_endless_header.ply";
+  std::ofstream(endless) << "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n";
+  EXPECT_NE(refusal([&] { load_mesh(endless); }).find("no 'end_header' line"), std::string::npos);
+  std::filesystem::remove(endless);
 }
 
 // A PLY header whose element count no file could hold (fuzz_mesh_ply, 246 bytes claiming 5.6e36 vertices):

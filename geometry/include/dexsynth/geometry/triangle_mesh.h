@@ -1,5 +1,6 @@
 #pragma once
-// Triangle meshes and their loading from OBJ, binary/ASCII STL, PLY (and anything else assimp reads).
+// Triangle meshes and their loading from OBJ, binary/ASCII STL (assimp, and anything else it reads) and PLY
+// (dexsynth's own reader).
 
 #include <filesystem>
 #include <vector>
