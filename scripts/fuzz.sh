@@ -62,7 +62,7 @@ if [[ -x $dexsynth ]]; then
 else
   echo "fuzz: no $dexsynth (build it, or set DEXSYNTH): no grasp, results or matrix seeds"
 fi
-# PLY: none among the assets; an ASCII and a binary cube.
+# PLY: none among the assets; cubes in ASCII, binary little-endian and (with extras) big-endian.
 /usr/bin/python3 - "$seeds/ply" << 'PY'
 import sys, struct
 v = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
@@ -75,6 +75,15 @@ with open(sys.argv[1] + "/cube_binary.ply", "wb") as out:
     out.write((head % "binary_little_endian").encode())
     for p in v: out.write(struct.pack("<3f", *p))
     for q in f: out.write(struct.pack("<B4i", 4, *q))
+# Big-endian doubles, with properties and an element the reader must read past.
+extra = "ply\nformat binary_big_endian 1.0\ncomment seed\nelement vertex 8\nproperty double x\nproperty uchar red\n" \
+        "property double y\nproperty double z\nelement edge 1\nproperty ushort a\nproperty ushort b\n" \
+        "element face 6\nproperty list uchar float texcoord\nproperty list ushort uint vertex_indices\nend_header\n"
+with open(sys.argv[1] + "/cube_big_endian.ply", "wb") as out:
+    out.write(extra.encode())
+    for p in v: out.write(struct.pack(">dBdd", p[0], 200, p[1], p[2]))
+    out.write(struct.pack(">HH", 0, 1))
+    for q in f: out.write(struct.pack(">B2fH4I", 2, 0.5, 0.25, 4, *q))
 PY
 seed_dir() {
   case $1 in
