@@ -97,6 +97,11 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
   command->add_option("--candidates", args.candidates, "Contact candidates per finger")
       ->capture_default_str();
   command
+      ->add_option("--contact-links", args.contact_links,
+                   "Contacts per finger: 1 on the fingertip, 2 or 3 also on the phalanges before it; 0: 2 "
+                   "for hands of fewer than four fingertips, else 1")
+      ->capture_default_str();
+  command
       ->add_option(
           "--distance", args.distance,
           "Object distance query: default (analytic for procedural, cached grid for meshes), cached, "
@@ -153,6 +158,9 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
   require_usage(args.threads >= 0,
                 "--threads: " + std::to_string(args.threads) + " must be >= 0 (0: all cores)");
   require_usage(args.candidates >= 1, "--candidates: " + std::to_string(args.candidates) + " must be >= 1");
+  require_usage(
+      args.contact_links >= 0 && args.contact_links <= 3,
+      "--contact-links: " + std::to_string(args.contact_links) + " must be 0 (automatic), 1, 2 or 3");
   require_usage(args.explore_steps >= -1,
                 "--explore-steps: " + std::to_string(args.explore_steps) + " must be >= 0");
   require_usage(std::isfinite(args.palm_cone) && args.palm_cone >= 0 && args.palm_cone <= 180,
@@ -161,6 +169,7 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
   SynthesisOptions options = defaults;
   options.threads = args.threads;
   options.candidates_per_finger = args.candidates;
+  options.contact_links_per_finger = args.contact_links;
   if (!args.contact_file.empty()) {
     require_usage(std::filesystem::exists(args.contact_file),
                   "--contacts '" + args.contact_file + "': no such file");

@@ -32,8 +32,7 @@ const TermScene& term_scene(const std::string& hand_path) {
     options.solver = RefinementSolver::kExploreOnly;
     options.weights.wrench_resistance = 10.0;  // present whatever the default, so that its row exists
     const SynthesisResult result = synthesize(s.hand, s.view(), options);
-    const ContactCandidates candidates =
-        ContactCandidates::from_hand(s.hand, options.candidates_per_finger, options.seed);
+    const ContactCandidates candidates = synthesis_contact_candidates(s.hand, options);
     entry = std::make_unique<TermScene>(TermScene{
         &s, build_synthesis_energy(s.hand, s.view(), estimate_palm_frame(s.hand), options, nullptr), {}, {}});
     for (const SynthesizedGrasp& grasp : result.grasps) {

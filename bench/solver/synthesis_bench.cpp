@@ -135,8 +135,7 @@ void closing_poses_only(benchmark::State& state, const std::string& hand_path) {
   options.threads = 1;
   options.closing_poses.pregrasp_distance = 0.0;
   const SynthesisResult result = synthesize(s.hand, SynthesisObject{*s.field, s.surface}, options);
-  const ContactCandidates candidates =
-      ContactCandidates::from_hand(s.hand, options.candidates_per_finger, options.seed);
+  const ContactCandidates candidates = synthesis_contact_candidates(s.hand, options);
   double worst_error = 0.0;
   for (auto _ : state)
     for (const SynthesizedGrasp& grasp : result.grasps) {

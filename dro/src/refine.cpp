@@ -66,9 +66,7 @@ Refiner::Refiner(const HandModel& hand_in, const SynthesisObject& object_in, con
   require_input(!hand.finger_tips().empty(), "refine: hand '" + hand.name() + "' has no fingertips");
   if (synthesis.solver == RefinementSolver::kNlopt) check_nlopt_algorithm(synthesis.nlopt.algorithm);
   if (synthesis.link_penetration) link_penetration = LinkPenetration::of(hand, object);
-  candidates = synthesis.contact_file.empty()
-                   ? ContactCandidates::from_hand(hand, synthesis.candidates_per_finger, synthesis.seed)
-                   : ContactCandidates::from_file(hand, synthesis.contact_file);
+  candidates = synthesis_contact_candidates(hand, synthesis);
 }
 
 GraspEnergy Refiner::energy(const std::optional<PalmConstraint>& palm_constraint,

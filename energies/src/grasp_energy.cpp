@@ -34,14 +34,30 @@ std::vector<LinkPoint> link_surface_points(const HandModel& hand, int link_index
   return points;
 }
 
-ContactCandidates ContactCandidates::from_hand(const HandModel& hand, int per_finger, std::uint64_t seed) {
+ContactCandidates ContactCandidates::from_hand(const HandModel& hand, int per_finger, std::uint64_t seed,
+                                               int links_per_finger) {
   require_input(per_finger > 0, "contact candidates: per_finger must be positive");
+  require_input(links_per_finger > 0, "contact candidates: links_per_finger must be positive");
   require_input(!hand.finger_tips().empty(),
                 "hand '" + hand.name() + "' has no fingertips to place contacts on");
   ContactCandidates candidates;
   Random random(seed);
   for (const FingerTip& tip : hand.finger_tips())
     candidates.per_finger.push_back(link_surface_points(hand, tip.finger_link, per_finger, random));
+  if (links_per_finger == 1) return candidates;
+  // A link on the way to two fingertips (the palm, a hand's base) belongs to no finger.
+  std::vector<int> fingers_through(hand.num_links(), 0);
+  for (const FingerTip& tip : hand.finger_tips())
+    for (int link = tip.finger_link; link >= 0; link = hand.link(link).parent) ++fingers_through[link];
+  for (const FingerTip& tip : hand.finger_tips()) {
+    int link = hand.link(tip.finger_link).parent;
+    for (int added = 1; added < links_per_finger && link >= 0 && fingers_through[link] == 1;
+         link = hand.link(link).parent) {
+      if (hand.link(link).collisions.empty()) continue;
+      candidates.per_finger.push_back(link_surface_points(hand, link, per_finger, random));
+      ++added;
+    }
+  }
   return candidates;
 }
 

@@ -30,10 +30,7 @@ void register_energies(py::module_& m) {
           Q_full.row(i) = cols == hand.num_full()
                               ? Eigen::VectorXd(q_arg.matrix().row(i).transpose()).transpose()
                               : hand.full_from_independent(q_arg.matrix().row(i).transpose()).transpose();
-        const ContactCandidates candidates =
-            parsed.contact_file.empty()
-                ? ContactCandidates::from_hand(hand, parsed.candidates_per_finger, parsed.seed)
-                : ContactCandidates::from_file(hand, parsed.contact_file);
+        const ContactCandidates candidates = synthesis_contact_candidates(hand, parsed);
         std::vector<int> given;
         if (!contacts.is_none()) {
           given = contacts.cast<std::vector<int>>();

@@ -215,6 +215,7 @@ void register_options(py::module_& m) {
   field(synthesis, "solver", &SynthesisOptions::solver);
   field(synthesis, "weights", &SynthesisOptions::weights);
   field(synthesis, "candidates_per_finger", &SynthesisOptions::candidates_per_finger);
+  field(synthesis, "contact_links_per_finger", &SynthesisOptions::contact_links_per_finger);
   // A path property by hand: an empty C++ path (automatic candidates) is None in Python, since pathlib turns
   // an empty path into '.', which would read back as a file name.
   synthesis.def_property(

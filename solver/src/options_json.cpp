@@ -252,9 +252,9 @@ const json& member(const json& j, const char* key, const std::string& where) {
 }  // namespace
 
 std::string synthesis_options_json(const SynthesisOptions& options) {
-  const auto& [num_grasps, seed, first_index, solver, weights, candidates_per_finger, contact_file,
-               initializer, explorer, ipopt, nlopt, palm, table, link_penetration, closing_poses, retry,
-               initial_q_full, threads] = options;
+  const auto& [num_grasps, seed, first_index, solver, weights, candidates_per_finger,
+               contact_links_per_finger, contact_file, initializer, explorer, ipopt, nlopt, palm, table,
+               link_penetration, closing_poses, retry, initial_q_full, threads] = options;
   (void)num_grasps, (void)seed, (void)first_index, (void)threads;  // per run, chunk or process: not here
   json starts = json::array();
   for (const Eigen::VectorXd& q : initial_q_full)
@@ -262,6 +262,7 @@ std::string synthesis_options_json(const SynthesisOptions& options) {
   const json j = {{"solver", enum_name(solver, kSolverNames)},
                   {"weights", weights_json(weights)},
                   {"candidates_per_finger", candidates_per_finger},
+                  {"contact_links_per_finger", contact_links_per_finger},
                   {"contact_file", contact_file.string()},
                   {"initializer", initializer_json(initializer)},
                   {"explorer", explorer_json(explorer)},
@@ -284,9 +285,9 @@ SynthesisOptions synthesis_options_from_json(const std::string& text) {
     throw InputError(std::string("synthesis options: not JSON: ") + error.what());
   }
   SynthesisOptions options;
-  auto& [num_grasps, seed, first_index, solver, weights, candidates_per_finger, contact_file, initializer,
-         explorer, ipopt, nlopt, palm, table, link_penetration, closing_poses, retry, initial_q_full,
-         threads] = options;
+  auto& [num_grasps, seed, first_index, solver, weights, candidates_per_finger, contact_links_per_finger,
+         contact_file, initializer, explorer, ipopt, nlopt, palm, table, link_penetration, closing_poses,
+         retry, initial_q_full, threads] = options;
   (void)num_grasps, (void)seed, (void)first_index, (void)threads;
   const std::string w = "synthesis";
   std::string solver_name;
@@ -294,6 +295,7 @@ SynthesisOptions synthesis_options_from_json(const std::string& text) {
   solver = enum_value(solver_name, kSolverNames, w + ".solver");
   read_weights(member(j, "weights", w), weights, w + ".weights");
   read(j, "candidates_per_finger", candidates_per_finger, w);
+  read(j, "contact_links_per_finger", contact_links_per_finger, w);
   std::string contact_path;
   read(j, "contact_file", contact_path, w);
   contact_file = contact_path;

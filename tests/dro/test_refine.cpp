@@ -50,7 +50,7 @@ const SynthesisResult& sphere_grasps(const HandModel& hand) {
 }
 
 double max_contact_gap(const HandModel& hand, const RefinedGrasp& refined, const ObjectField& field) {
-  const ContactCandidates candidates = ContactCandidates::from_hand(hand, 24, 0);
+  const ContactCandidates candidates = synthesis_contact_candidates(hand, SynthesisOptions{});
   HandData data(hand);
   forward_kinematics(hand, data, refined.grasp.q_full);
   double gap = 0.0;

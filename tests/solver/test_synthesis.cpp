@@ -207,6 +207,7 @@ TEST(Synthesis, RankTermJoinsTheEnergyWithItsWeight) {
   // Without the wrench term, as DexGraspNet: with it every final contact set here is of full rank, and the
   // rank term is zero at every grasp (measured: 0 of 16), which would leave the comparison below empty.
   options.weights.wrench_resistance = 0.0;
+  options.contact_links_per_finger = 1;  // three contacts; the phalanges' six never lose rank here
   const SynthesisResult without = synthesize(hand, apple.object, options);
   EXPECT_EQ(std::count(without.term_names.begin(), without.term_names.end(), "force_closure_rank"), 0);
   options.weights.force_closure_rank = 1e3;
@@ -214,8 +215,7 @@ TEST(Synthesis, RankTermJoinsTheEnergyWithItsWeight) {
   const auto found = std::find(with.term_names.begin(), with.term_names.end(), "force_closure_rank");
   ASSERT_NE(found, with.term_names.end());
   const size_t column = found - with.term_names.begin();
-  const ContactCandidates candidates =
-      ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed);
+  const ContactCandidates candidates = synthesis_contact_candidates(hand, options);
   int active = 0;
   for (const SynthesizedGrasp& grasp : with.grasps) {
     HandData data(hand);
@@ -229,6 +229,79 @@ TEST(Synthesis, RankTermJoinsTheEnergyWithItsWeight) {
   }
   std::cout << "rank term active at " << active << " of " << with.grasps.size() << " grasps\n";
   EXPECT_GT(active, 0);  // else the comparison above says nothing
+}
+
+// Contacts on the phalanges: the links before each fingertip link, as Barrett's URDF chains them (read off
+// the file: base_link -> finger_N_prox_link -> finger_N_med_link -> finger_N_dist_link for fingers 1 and 2;
+// finger 3 has no proximal link of its own), never the base that all fingers share. The fingertips' lists
+// stay those of one link per finger.
+TEST(Synthesis, ContactLinksFollowEachFingerTowardsThePalm) {
+  const HandModel hand =
+      HandModel::from_urdf(testing::shared_assets() / "hands/barrett_hand/bhand_model.urdf");
+  const ContactCandidates tips = ContactCandidates::from_hand(hand, 8, 3);
+  const auto link_names = [&](const ContactCandidates& candidates) {
+    std::vector<std::string> names;
+    for (const auto& finger : candidates.per_finger) {
+      for (const LinkPoint& point : finger) EXPECT_EQ(point.link, finger.front().link);
+      names.push_back(hand.link(finger.front().link).name);
+    }
+    return names;
+  };
+  const std::vector<std::string> tip_links = {"finger_1_dist_link", "finger_2_dist_link",
+                                              "finger_3_dist_link"};
+  EXPECT_EQ(link_names(tips), tip_links);
+  std::vector<std::string> two = tip_links;
+  for (const char* name : {"finger_1_med_liink", "finger_2_med_link", "finger_3_med_link"})
+    two.push_back(name);
+  EXPECT_EQ(link_names(ContactCandidates::from_hand(hand, 8, 3, 2)), two);
+  const std::vector<std::string> three = {"finger_1_dist_link", "finger_2_dist_link", "finger_3_dist_link",
+                                          "finger_1_med_liink", "finger_1_prox_link", "finger_2_med_link",
+                                          "finger_2_prox_link", "finger_3_med_link"};
+  const ContactCandidates wrapped = ContactCandidates::from_hand(hand, 8, 3, 3);
+  EXPECT_EQ(link_names(wrapped), three);
+  for (int f = 0; f < tips.num_fingers(); ++f)
+    for (int i = 0; i < 8; ++i) EXPECT_EQ(wrapped.per_finger[f][i].p_L, tips.per_finger[f][i].p_L);
+
+  // Synthesis with them: each grasp has a contact per list, and the phalanges end nearer the surface than
+  // in fingertip grasps of the same seeds (there: their nearest candidate; the field's distance at the
+  // points, from forward kinematics).
+  const ContactDbApple apple;
+  SynthesisOptions options;
+  options.num_grasps = 6;
+  options.contact_links_per_finger = 1;
+  const SynthesisResult fingertip_grasps = synthesize(hand, apple.object, options);
+  options.contact_links_per_finger = 2;
+  const SynthesisResult phalanx_grasps = synthesize(hand, apple.object, options);
+  const ContactCandidates used = synthesis_contact_candidates(hand, options);
+  HandData data(hand);
+  const auto phalanx_gaps = [&](const SynthesisResult& result, bool chosen) {
+    std::vector<double> gaps;
+    for (const SynthesizedGrasp& grasp : result.grasps) {
+      forward_kinematics(hand, data, grasp.q_full);
+      const std::vector<int> nearest = used.nearest_to_surface(data, apple.field);
+      for (int f = 3; f < used.num_fingers(); ++f) {
+        const LinkPoint& point = used.per_finger[f][chosen ? grasp.contacts.at(f) : nearest[f]];
+        gaps.push_back(
+            std::abs(apple.field.signed_distance(data.X_WL[point.link] * point.p_L, nullptr, nullptr)));
+      }
+    }
+    return median(gaps);
+  };
+  for (const SynthesizedGrasp& grasp : phalanx_grasps.grasps) EXPECT_EQ(grasp.contacts.size(), 6u);
+  const double fingertip_only = phalanx_gaps(fingertip_grasps, false),
+               with_phalanges = phalanx_gaps(phalanx_grasps, true);
+  std::cout << "median phalanx gap " << 1000 * fingertip_only << " mm in fingertip grasps, "
+            << 1000 * with_phalanges << " mm with phalanx contacts\n";
+  EXPECT_LT(with_phalanges, 0.5 * fingertip_only);
+  // Automatic: two links per finger for three fingertips, one for Allegro's four.
+  EXPECT_EQ(synthesis_contact_candidates(hand, SynthesisOptions{}).num_fingers(), 6);
+  EXPECT_EQ(synthesis_contact_candidates(HandModel::from_urdf(testing::shared_hand_urdfs()[1].second),
+                                         SynthesisOptions{})
+                .num_fingers(),
+            4);
+  SynthesisOptions bad;
+  bad.contact_links_per_finger = 4;
+  EXPECT_THROW(check_synthesis_options(bad), InputError);
 }
 
 // A per-hand contact file replaces the automatic candidates: the grasps touch the sphere at its points

@@ -22,8 +22,12 @@ std::vector<LinkPoint> link_surface_points(const HandModel& hand, int link, int 
 struct ContactCandidates {
   std::vector<std::vector<LinkPoint>> per_finger;  ///< one list per HandModel::finger_tips() entry
 
-  /// `per_finger` candidates on each finger link, seeded.
-  static ContactCandidates from_hand(const HandModel& hand, int per_finger = 24, std::uint64_t seed = 0);
+  /// `per_finger` candidates on each finger link, seeded. With `links_per_finger` > 1, contacts also on the
+  /// links before each fingertip link (its phalanges, up to that many links with collision geometry in
+  /// all, never a link shared by two fingers such as the palm): their lists come after the fingertips',
+  /// which stay what links_per_finger 1 gives.
+  static ContactCandidates from_hand(const HandModel& hand, int per_finger = 24, std::uint64_t seed = 0,
+                                     int links_per_finger = 1);
   /// A per-hand override (never required): a JSON file
   ///   {"fingers": [{"link": "LINK", "points": [[x, y, z], ...]}, ...]}
   /// with candidate points in each link's frame (m); one entry per finger, any links of the hand. Throws

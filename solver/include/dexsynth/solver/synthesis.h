@@ -85,6 +85,10 @@ struct SynthesisOptions {
   RefinementSolver solver = RefinementSolver::kNlopt;  ///< SLSQP by default: see docs/BENCHMARKS.md
   EnergyWeights weights;
   int candidates_per_finger = 24;
+  /// Contacts per finger: 1 on the fingertip link; 2 or 3 also on the phalanges before it
+  /// (ContactCandidates::from_hand), for grasps that wrap the object; 0: 2 for hands of fewer than four
+  /// fingertips, else 1 (docs/SYNTHESIS.md, "Contacts on the phalanges").
+  int contact_links_per_finger = 0;
   /// A per-hand contact override (ContactCandidates::from_file) instead of candidates_per_finger
   /// automatic ones per fingertip; empty: automatic.
   std::filesystem::path contact_file;
@@ -137,6 +141,11 @@ using ProgressCallback = std::function<void(int, int)>;
 /// only allows palms facing up from under the table, an unknown NLopt algorithm. `synthesize` calls it;
 /// a command line calls it first to report these as usage errors.
 void check_synthesis_options(const SynthesisOptions& options);
+
+/// The contact candidates a synthesis with `options` places its contacts on: options.contact_file's, else
+/// ContactCandidates::from_hand with candidates_per_finger, seed and contact_links_per_finger (0 resolved
+/// for `hand`).
+ContactCandidates synthesis_contact_candidates(const HandModel& hand, const SynthesisOptions& options);
 
 /// Synthesises options.num_grasps grasps. Throws InputError for bad options (N < 0, an object that is
 /// tiny next to the fingers, a NaN initial q, contradictory constraints) naming the option.
