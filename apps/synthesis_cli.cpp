@@ -98,8 +98,8 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
       ->capture_default_str();
   command
       ->add_option("--contact-links", args.contact_links,
-                   "Contacts per finger: 1 on the fingertip, 2 or 3 also on the phalanges before it; 0: 2 "
-                   "for hands of fewer than four fingertips, else 1")
+                   "Contacts per finger: 1 on the fingertip, 2 or 3 also on the phalanges before it "
+                   "(power grasps; docs/SYNTHESIS.md)")
       ->capture_default_str();
   command
       ->add_option(
@@ -158,9 +158,8 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
   require_usage(args.threads >= 0,
                 "--threads: " + std::to_string(args.threads) + " must be >= 0 (0: all cores)");
   require_usage(args.candidates >= 1, "--candidates: " + std::to_string(args.candidates) + " must be >= 1");
-  require_usage(
-      args.contact_links >= 0 && args.contact_links <= 3,
-      "--contact-links: " + std::to_string(args.contact_links) + " must be 0 (automatic), 1, 2 or 3");
+  require_usage(args.contact_links >= 1 && args.contact_links <= 3,
+                "--contact-links: " + std::to_string(args.contact_links) + " must be 1, 2 or 3");
   require_usage(args.explore_steps >= -1,
                 "--explore-steps: " + std::to_string(args.explore_steps) + " must be >= 0");
   require_usage(std::isfinite(args.palm_cone) && args.palm_cone >= 0 && args.palm_cone <= 180,

@@ -15,7 +15,7 @@ namespace dexsynth::cli {
 
 struct SynthesisArgs {
   std::string solver = "nlopt:LD_SLSQP", palm_direction, distance = "default", contact_file, solid = "mesh";
-  int threads = 0, explore_steps = -1, candidates = 24, contact_links = 0;
+  int threads = 0, explore_steps = -1, candidates = 24, contact_links = 1;
   double palm_cone = 30.0, table_height = NAN;
   bool link_penetration = true;
   double pregrasp_distance = ClosingPoseOptions{}.pregrasp_distance;

@@ -109,8 +109,8 @@ void check_synthesis_options(const SynthesisOptions& options) {
           std::to_string(options.retry.max_attempts) + ", " +
           std::to_string(options.retry.max_self_penetration) + ", " +
           std::to_string(options.retry.max_piece_penetration) + ")");
-  require_input(options.contact_links_per_finger >= 0 && options.contact_links_per_finger <= 3,
-                "synthesis: contact_links_per_finger must be 0 (automatic), 1, 2 or 3 (got " +
+  require_input(options.contact_links_per_finger >= 1 && options.contact_links_per_finger <= 3,
+                "synthesis: contact_links_per_finger must be 1, 2 or 3 (got " +
                     std::to_string(options.contact_links_per_finger) + ")");
   require_input(options.closing_poses.iterations >= 1 && options.closing_poses.damping >= 0,
                 "synthesis: closing_poses needs iterations >= 1 and damping >= 0");
@@ -118,12 +118,8 @@ void check_synthesis_options(const SynthesisOptions& options) {
 
 ContactCandidates synthesis_contact_candidates(const HandModel& hand, const SynthesisOptions& options) {
   if (!options.contact_file.empty()) return ContactCandidates::from_file(hand, options.contact_file);
-  // Three fingertips hold by three points: contacts on the phalanges too made 30 points more of Barrett's
-  // grasps hold under paper (docs/SYNTHESIS.md); four or more fingertips hold as often without them.
-  const int links = options.contact_links_per_finger > 0 ? options.contact_links_per_finger
-                    : hand.finger_tips().size() < 4      ? 2
-                                                         : 1;
-  return ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed, links);
+  return ContactCandidates::from_hand(hand, options.candidates_per_finger, options.seed,
+                                      options.contact_links_per_finger);
 }
 
 namespace {

@@ -63,12 +63,11 @@ TEST(ClosingPoses, ContactsStandOffAtThePregraspAndPressInAtTheSqueeze) {
         in_errors.push_back(std::abs(at_grasp[c] - at_squeeze[c] - offset));
         // Every contact leaves the surface at the pre-grasp and presses in at the squeeze, but for a few:
         // where a joint is at its limit the fit can slide a contact along the surface and off a curved one
-        // (Inspire: a squeeze contact up to 4 mm outside; Barrett, whose fingertip and phalanx contacts
-        // share one finger's joints: 5.6 mm). A stricter fit that holds such joints and weighs the motion
-        // along the surface removes them but held fewer grasps under strict (docs/SYNTHESIS.md), so they
-        // are counted, not forbidden.
-        EXPECT_GT(at_pregrasp[c] - at_grasp[c], -0.006) << "contact " << c;
-        EXPECT_GT(at_grasp[c] - at_squeeze[c], -0.006) << "contact " << c;
+        // (Inspire: a squeeze contact up to 4 mm outside). A stricter fit that holds such joints
+        // and weighs the motion along the surface removes them but held fewer grasps under strict
+        // (docs/SYNTHESIS.md), so they are counted, not forbidden.
+        EXPECT_GT(at_pregrasp[c] - at_grasp[c], -0.005) << "contact " << c;
+        EXPECT_GT(at_grasp[c] - at_squeeze[c], -0.005) << "contact " << c;
         wrong_side += (at_pregrasp[c] <= at_grasp[c]) + (at_grasp[c] <= at_squeeze[c]);
         poses += 2;
       }

@@ -207,7 +207,6 @@ TEST(Synthesis, RankTermJoinsTheEnergyWithItsWeight) {
   // Without the wrench term, as DexGraspNet: with it every final contact set here is of full rank, and the
   // rank term is zero at every grasp (measured: 0 of 16), which would leave the comparison below empty.
   options.weights.wrench_resistance = 0.0;
-  options.contact_links_per_finger = 1;  // three contacts; the phalanges' six never lose rank here
   const SynthesisResult without = synthesize(hand, apple.object, options);
   EXPECT_EQ(std::count(without.term_names.begin(), without.term_names.end(), "force_closure_rank"), 0);
   options.weights.force_closure_rank = 1e3;
@@ -293,12 +292,6 @@ TEST(Synthesis, ContactLinksFollowEachFingerTowardsThePalm) {
   std::cout << "median phalanx gap " << 1000 * fingertip_only << " mm in fingertip grasps, "
             << 1000 * with_phalanges << " mm with phalanx contacts\n";
   EXPECT_LT(with_phalanges, 0.5 * fingertip_only);
-  // Automatic: two links per finger for three fingertips, one for Allegro's four.
-  EXPECT_EQ(synthesis_contact_candidates(hand, SynthesisOptions{}).num_fingers(), 6);
-  EXPECT_EQ(synthesis_contact_candidates(HandModel::from_urdf(testing::shared_hand_urdfs()[1].second),
-                                         SynthesisOptions{})
-                .num_fingers(),
-            4);
   SynthesisOptions bad;
   bad.contact_links_per_finger = 4;
   EXPECT_THROW(check_synthesis_options(bad), InputError);

@@ -86,9 +86,9 @@ struct SynthesisOptions {
   EnergyWeights weights;
   int candidates_per_finger = 24;
   /// Contacts per finger: 1 on the fingertip link; 2 or 3 also on the phalanges before it
-  /// (ContactCandidates::from_hand), for grasps that wrap the object; 0: 2 for hands of fewer than four
-  /// fingertips, else 1 (docs/SYNTHESIS.md, "Contacts on the phalanges").
-  int contact_links_per_finger = 0;
+  /// (ContactCandidates::from_hand), for grasps that wrap the object (docs/SYNTHESIS.md, "Contacts on the
+  /// phalanges": Barrett holds more often with 2, the other hands less).
+  int contact_links_per_finger = 1;
   /// A per-hand contact override (ContactCandidates::from_file) instead of candidates_per_finger
   /// automatic ones per fingertip; empty: automatic.
   std::filesystem::path contact_file;
@@ -143,8 +143,7 @@ using ProgressCallback = std::function<void(int, int)>;
 void check_synthesis_options(const SynthesisOptions& options);
 
 /// The contact candidates a synthesis with `options` places its contacts on: options.contact_file's, else
-/// ContactCandidates::from_hand with candidates_per_finger, seed and contact_links_per_finger (0 resolved
-/// for `hand`).
+/// ContactCandidates::from_hand with candidates_per_finger, seed and contact_links_per_finger.
 ContactCandidates synthesis_contact_candidates(const HandModel& hand, const SynthesisOptions& options);
 
 /// Synthesises options.num_grasps grasps. Throws InputError for bad options (N < 0, an object that is
