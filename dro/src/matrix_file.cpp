@@ -86,6 +86,7 @@ NdArray read_dataset(hid_t file, const std::string& name, const std::string& whe
   const H5T_class_t type_class = H5Tget_class(type);
   require_input(type_class == H5T_FLOAT || (integer && type_class == H5T_INTEGER),
                 where + ": dataset '" + name + "' is not " + (integer ? "integer" : "float32 or float64"));
+  require_plausible_element_size(type, where + ": dataset '" + name + "'");
   Handle space(H5Dget_space(dataset), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space);
   require_input(rank >= 1 && rank <= 3,
@@ -128,6 +129,7 @@ std::optional<std::vector<std::string>> read_strings(hid_t file, const char* nam
     for (char* p : pointers) values.emplace_back(p ? p : "");
     H5Dvlen_reclaim(memory, space, H5P_DEFAULT, pointers.data());
   } else {
+    require_plausible_element_size(type, std::string("attribute ") + name);
     const std::size_t size = H5Tget_size(type);
     std::vector<char> buffer(size * count + 1, '\0');
     check_read(H5Aread(attribute, type, buffer.data()), std::string("reading attribute ") + name);
@@ -200,7 +202,8 @@ NdArray read_npy(const std::filesystem::path& path) {
   in.read(magic, 8);
   require_input(in && std::memcmp(magic, "\x93NUMPY", 6) == 0, where + ": not a NumPy .npy file");
   const int major = static_cast<unsigned char>(magic[6]);
-  require_input(major >= 1 && major <= 3, where + ": format version " + std::to_string(major) + " (expected 1 to 3)");
+  require_input(major >= 1 && major <= 3,
+                where + ": format version " + std::to_string(major) + " (expected 1 to 3)");
   std::uint32_t header_length = 0;
   if (major == 1) {
     unsigned char bytes[2];
@@ -214,8 +217,8 @@ NdArray read_npy(const std::filesystem::path& path) {
   }
   const std::uintmax_t data_offset = (major == 1 ? 10u : 12u) + std::uintmax_t{header_length};
   require_input(static_cast<bool>(in) && data_offset <= file_size,
-                where + ": truncated header (" + std::to_string(header_length) + " bytes claimed, the file has " +
-                    std::to_string(file_size) + ")");
+                where + ": truncated header (" + std::to_string(header_length) +
+                    " bytes claimed, the file has " + std::to_string(file_size) + ")");
   std::string header(header_length, '\0');
   in.read(header.data(), header_length);
   require_input(static_cast<bool>(in), where + ": truncated header");
@@ -241,16 +244,16 @@ NdArray read_npy(const std::filesystem::path& path) {
     if (first == std::string::npos) continue;
     const std::size_t last = item.find_last_not_of(" ");
     const std::string digits = item.substr(first, last - first + 1);
-    require_input(!digits.empty() && digits.size() <= 18 &&
-                      digits.find_first_not_of("0123456789") == std::string::npos,
-                  where + ": 'shape' (" + shape_field + ") has '" + digits + "', not a size");
+    require_input(
+        !digits.empty() && digits.size() <= 18 && digits.find_first_not_of("0123456789") == std::string::npos,
+        where + ": 'shape' (" + shape_field + ") has '" + digits + "', not a size");
     array.shape.push_back(std::stoull(digits));
     require_input(array.shape.size() <= 3,
                   where + ": rank " + std::to_string(array.shape.size()) + "+ (expected 1 to 3)");
     // No overflow: each size is below 10^18 and the running product stays within the file's bytes.
     require_input(array.shape.back() == 0 || count <= data_bytes / element_size / array.shape.back(),
-                  where + ": 'shape' (" + shape_field + ") needs more than the " + std::to_string(data_bytes) +
-                      " bytes of data the file has (truncated data)");
+                  where + ": 'shape' (" + shape_field + ") needs more than the " +
+                      std::to_string(data_bytes) + " bytes of data the file has (truncated data)");
     count *= array.shape.back();
   }
   require_input(array.shape.size() >= 1 && array.shape.size() <= 3,

@@ -29,6 +29,15 @@
 
 #include <hdf5.h>
 
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DEXSYNTH_ADDRESS_SANITIZER 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(DEXSYNTH_ADDRESS_SANITIZER)
+#include <sanitizer/common_interface_defs.h>
+#endif
+
 #include "dexsynth/core/error.h"
 #include "dexsynth/io/hdf5_table.h"
 
@@ -154,6 +163,11 @@ herr_t read_object_strings(hid_t root, const char* name, const H5O_info_t* info,
   // Die of the signal itself: the parent's handlers (a crash reporter, a sanitizer, libFuzzer writing a
   // crash input) are for the parent's crashes, and this one is expected.
   for (int signal_number : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(signal_number, SIG_DFL);
+#if defined(__SANITIZE_ADDRESS__) || defined(DEXSYNTH_ADDRESS_SANITIZER)
+  // So is a sanitizer's report of it: without this, libFuzzer's death callback wrote the child's expected
+  // crash as a finding (fuzz_table, round 7); the exit status still tells the parent.
+  __sanitizer_set_death_callback(nullptr);
+#endif
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file >= 0) H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_INC, read_object_strings, nullptr, H5O_INFO_BASIC);

@@ -58,6 +58,7 @@ Eigen::MatrixXd read_matrix_of(hid_t file, const std::filesystem::path& path, co
   Handle type(H5Dget_type(dataset), H5Tclose);
   require_input(H5Tget_class(type) == H5T_FLOAT || H5Tget_class(type) == H5T_INTEGER,
                 where + ": not numeric");
+  require_plausible_element_size(type, where);
   Handle space(H5Dget_space(dataset), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space);
   require_input(rank >= 0 && rank <= 2, where + ": rank " + std::to_string(rank) + ", expected 1 or 2");

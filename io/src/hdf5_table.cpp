@@ -59,11 +59,13 @@ Array read_array(hid_t file, const std::string& name, const std::string& where) 
   constexpr hsize_t kMaxValues = hsize_t{1} << 31;
   require_input(dims[1] == 0 || dims[0] <= kMaxValues / dims[1],
                 where + ": dataset '" + name + "' claims " + std::to_string(dims[0]) + " x " +
-                    std::to_string(dims[1]) + " values, more than the 2^31 a table can hold (a corrupt file)");
+                    std::to_string(dims[1]) +
+                    " values, more than the 2^31 a table can hold (a corrupt file)");
   const size_t count = static_cast<size_t>(array.rows * array.cols);
   const H5T_class_t type_class = H5Tget_class(type);
   const size_t size = H5Tget_size(type);
   const std::string what = where + ": " + name;
+  require_plausible_element_size(type, what);
   if (type_class == H5T_FLOAT) {
     array.values = read_column<double>(dataset, H5T_NATIVE_DOUBLE, count, what);
   } else if (type_class == H5T_INTEGER && size == 1 && H5Tget_sign(type) == H5T_SGN_NONE) {
@@ -128,6 +130,7 @@ herr_t collect_attribute(hid_t location, const char* name, const H5A_info_t*, vo
   if (H5Tget_class(type) == H5T_STRING) {
     table.string_attributes[name] = {read_strings(attribute), scalar};
   } else if ((H5Tget_class(type) == H5T_FLOAT || H5Tget_class(type) == H5T_INTEGER) && scalar) {
+    require_plausible_element_size(type, std::string("attribute ") + name);
     double value = 0.0;
     check_read(H5Aread(attribute, H5T_NATIVE_DOUBLE, &value), std::string("reading attribute ") + name);
     table.number_attributes[name] = value;
@@ -136,6 +139,19 @@ herr_t collect_attribute(hid_t location, const char* name, const H5A_info_t*, vo
 }
 
 }  // namespace
+
+void require_plausible_element_size(std::int64_t type_id, const std::string& what) {
+  static_assert(std::is_same_v<hid_t, std::int64_t>, "hid_t is int64_t from HDF5 1.10 on");
+  const H5T_class_t type_class = H5Tget_class(type_id);
+  const size_t size = H5Tget_size(type_id);
+  if (type_class == H5T_INTEGER || type_class == H5T_FLOAT)
+    require_input(size >= 1 && size <= 16, what + ": its numbers claim " + std::to_string(size) +
+                                               " bytes each (at most 16 in any HDF5 file: a corrupt file)");
+  if (type_class == H5T_STRING && H5Tis_variable_str(type_id) <= 0)
+    require_input(size <= (size_t{1} << 20), what + ": its fixed-length strings claim " +
+                                                 std::to_string(size) +
+                                                 " bytes each (more than 1 MiB: a corrupt file)");
+}
 
 Array Array::from(const Eigen::MatrixXd& matrix) {
   Array array;
@@ -256,12 +272,13 @@ Table read_table(const std::filesystem::path& path) {
   Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   require_input(file.ok(), where + ": not an HDF5 file (or truncated)");
   std::vector<std::string> names;
-  check_read(H5Lvisit(file, H5_INDEX_NAME, H5_ITER_INC, collect_dataset, &names), where + ": listing datasets");
+  check_read(H5Lvisit(file, H5_INDEX_NAME, H5_ITER_INC, collect_dataset, &names),
+             where + ": listing datasets");
   Table table;
   for (const std::string& name : names) table.arrays[name] = read_array(file, name, where);
   hsize_t index = 0;
   check_read(H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_INC, &index, collect_attribute, &table),
-        where + ": reading attributes");
+             where + ": reading attributes");
   return table;
 }
 
@@ -309,13 +326,15 @@ void write_atomically(const std::filesystem::path& path,
     if (descriptor < 0 || ::fsync(descriptor) != 0) {
       const int reason = errno;
       if (descriptor >= 0) ::close(descriptor);
-      throw std::system_error(reason, std::generic_category(), "'" + temporary.string() + "': flushing to disk failed");
+      throw std::system_error(reason, std::generic_category(),
+                              "'" + temporary.string() + "': flushing to disk failed");
     }
     ::close(descriptor);
     std::error_code error;
     std::filesystem::rename(temporary, path, error);
     if (error)
-      throw std::system_error(error, "renaming '" + temporary.string() + "' to '" + path.string() + "' failed");
+      throw std::system_error(error,
+                              "renaming '" + temporary.string() + "' to '" + path.string() + "' failed");
   } catch (...) {
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);

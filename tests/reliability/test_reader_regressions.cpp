@@ -101,6 +101,17 @@ TEST(ReaderRegressions, TableClaimingTrillionsOfRowsIsRefusedBeforeAllocating) {
   EXPECT_NE(message.find("1099511627776"), std::string::npos) << message;
 }
 
+// A results file whose float dataset's datatype message claims 4,278,124,552 bytes per number (fuzz_table,
+// round 7): HDF5 allocated and zeroed a conversion buffer of three such numbers (4.2 GB resident, 25 s)
+// before its read failed. Refused from the datatype, before reading.
+TEST(ReaderRegressions, NumbersClaimingGigabytesEachAreRefusedBeforeReading) {
+  const std::filesystem::path file = kFolder / "hdf5_4gb_float_type.h5";
+  const std::string message = refusal([&] { read_table(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("energy_force_closure: its numbers claim 4278124552 bytes each"), std::string::npos)
+      << message;
+}
+
 // A grasp file whose string attribute fails to read part-way (fuzz_grasp_file): refused, naming the file.
 // (HDF5 itself leaks 30 bytes on this failed read; scripts/sanitize.sh suppresses it with the reason.)
 TEST(ReaderRegressions, GraspFileWithACorruptStringAttributeIsRefused) {

@@ -93,6 +93,13 @@ Table read_table(const std::filesystem::path& path);
 /// file that cannot be opened, or is not HDF5, passes (H5Fopen says why). Costs one fork per file.
 void check_global_heaps(const std::filesystem::path& path);
 
+/// Throws InputError naming `what` unless the HDF5 datatype `type_id` (an hid_t) has an element size that
+/// real numbers or strings have: at most 16 bytes for an integer or a float, at most 1 MiB for a
+/// fixed-length string. HDF5 allocates and zeroes a conversion buffer of count x that size before it reads,
+/// so a corrupt datatype message (fuzz_table: a float of three values claiming gigabytes each) cost 4 GB
+/// and 25 s before the read failed. Every reader of numbers and strings calls it before reading.
+void require_plausible_element_size(std::int64_t type_id, const std::string& what);
+
 /// Writes the table to `path` atomically: into a temporary file beside it, flushed to disk, then renamed,
 /// so a reader (or a run killed at any moment) sees the old file or the whole new one, never a part.
 /// Throws InputError when the folder is not writable, std::runtime_error when writing fails (a full disk);
