@@ -103,6 +103,7 @@ NdArray read_dataset(hid_t file, const std::string& name, const std::string& whe
                   where + ": dataset '" + name + "' claims more than 2^31 values (a corrupt file)");
     count *= dims[k];
   }
+  require_values_within_file(dataset, count, sizeof(double), where + ": dataset '" + name + "'");
   array.float32 = type_class == H5T_FLOAT && H5Tget_size(type) == 4;
   array.values.resize(count);
   if (count > 0)

@@ -12,6 +12,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -21,6 +22,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <string>
@@ -113,16 +115,25 @@ std::string collection_fault(const unsigned char* file, std::uint64_t file_size,
   return {};
 }
 
+/// Reads of strings that HDF5 refused in the child (a corrupt reference, or more memory than it may use).
+int g_failed_string_reads = 0;
+
+/// The child's exit status when HDF5 refused to read some of the strings.
+constexpr int kStringReadFailed = 3;
+
 /// Reads a variable-length string attribute or dataset whole and gives the strings back to HDF5.
-herr_t read_strings_of(hid_t type, hid_t space, const std::function<herr_t(hid_t, void*)>& read) {
+herr_t read_strings_of(hid_t object, hid_t type, hid_t space,
+                       const std::function<herr_t(hid_t, void*)>& read) {
   if (H5Tget_class(type) != H5T_STRING || H5Tis_variable_str(type) <= 0) return 0;
   const hssize_t count = H5Sget_simple_extent_npoints(space);
-  if (count < 0 || count > (hssize_t{1} << 31)) return 0;  // the readers refuse such claims themselves
+  // The readers refuse such claims themselves (a vlen string is a 16-byte reference in the file).
+  if (count < 0 || !values_fit_in_file(object, static_cast<std::uint64_t>(count), 16)) return 0;
   std::vector<char*> strings(static_cast<std::size_t>(std::max<hssize_t>(count, 1)), nullptr);
   const hid_t memory = H5Tcopy(H5T_C_S1);
   H5Tset_size(memory, H5T_VARIABLE);
   H5Tset_cset(memory, H5Tget_cset(type));  // HDF5 converts no vlen string between character sets
   const herr_t status = read(memory, strings.data());
+  if (status < 0) ++g_failed_string_reads;
   H5Dvlen_reclaim(memory, space, H5P_DEFAULT, strings.data());
   H5Tclose(memory);
   return status;
@@ -132,7 +143,7 @@ herr_t read_attribute_strings(hid_t location, const char* name, const H5A_info_t
   const hid_t attribute = H5Aopen(location, name, H5P_DEFAULT);
   if (attribute < 0) return 0;
   const hid_t type = H5Aget_type(attribute), space = H5Aget_space(attribute);
-  read_strings_of(type, space,
+  read_strings_of(attribute, type, space,
                   [&](hid_t memory, void* buffer) { return H5Aread(attribute, memory, buffer); });
   H5Sclose(space);
   H5Tclose(type);
@@ -147,7 +158,7 @@ herr_t read_object_strings(hid_t root, const char* name, const H5O_info_t* info,
   H5Aiterate2(object, H5_INDEX_NAME, H5_ITER_INC, &index, read_attribute_strings, nullptr);
   if (info->type == H5O_TYPE_DATASET) {
     const hid_t type = H5Dget_type(object), space = H5Dget_space(object);
-    read_strings_of(type, space, [&](hid_t memory, void* buffer) {
+    read_strings_of(object, type, space, [&](hid_t memory, void* buffer) {
       return H5Dread(object, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
     });
     H5Sclose(space);
@@ -167,11 +178,25 @@ herr_t read_object_strings(hid_t root, const char* name, const H5O_info_t* info,
   // So is a sanitizer's report of it: without this, libFuzzer's death callback wrote the child's expected
   // crash as a finding (fuzz_table, round 7); the exit status still tells the parent.
   __sanitizer_set_death_callback(nullptr);
+#else
+  // A corrupt string reference can claim gigabytes, which HDF5 allocates and zeroes before it finds out
+  // (fuzz_table: 8.4 GB and 31 s for a 6 kB file): the child may use 1 GiB more than it has, and a read
+  // that fails for it refuses the file. (Not under ASan, whose shadow memory needs the address space; the
+  // fuzzers cap allocations with its max_allocation_size_mb instead.)
+  if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
+    unsigned long pages = 0;
+    if (std::fscanf(statm, "%lu", &pages) == 1) {
+      const rlim_t limit = static_cast<rlim_t>(pages) * ::sysconf(_SC_PAGESIZE) + (rlim_t{1} << 30);
+      const struct rlimit address_space { limit, limit };
+      ::setrlimit(RLIMIT_AS, &address_space);
+    }
+    std::fclose(statm);
+  }
 #endif
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file >= 0) H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_INC, read_object_strings, nullptr, H5O_INFO_BASIC);
-  _exit(0);
+  _exit(g_failed_string_reads > 0 ? kStringReadFailed : 0);
 }
 
 /// Why the child reading `path`'s strings failed (a signal, or no end within the time limit), or empty.
@@ -197,7 +222,10 @@ std::string probe_strings(const std::filesystem::path& path) {
   if (WIFSIGNALED(status))
     return std::string("HDF5 crashed reading its variable-length strings (signal ") +
            std::to_string(WTERMSIG(status)) + ", " + ::strsignal(WTERMSIG(status)) + ")";
-  // The child leaves with 0 whatever HDF5 said; anything else is a sanitizer's report of a crash.
+  if (WEXITSTATUS(status) == kStringReadFailed)
+    return "HDF5 could not read its variable-length strings (a corrupt reference, or strings claiming more "
+           "than 1 GiB)";
+  // Anything else is a sanitizer's report of a crash.
   if (WEXITSTATUS(status) != 0)
     return "HDF5 crashed reading its variable-length strings (exit status " +
            std::to_string(WEXITSTATUS(status)) + ")";

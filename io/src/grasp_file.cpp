@@ -70,6 +70,7 @@ Eigen::MatrixXd read_matrix_of(hid_t file, const std::filesystem::path& path, co
   require_input(cols == 0 || rows <= kMaxValues / cols,
                 where + ": " + std::to_string(rows) + " x " + std::to_string(cols) +
                     " values, more than the 2^31 a file can be read with");
+  require_values_within_file(dataset, rows * cols, sizeof(double), where);
   RowMatrixXd buffer(rows, cols);
   if (rows * cols > 0)
     require_input(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()) >= 0,

@@ -55,10 +55,9 @@ inline std::vector<std::string> read_strings(hid_t attribute) {
   require_input(H5Tget_class(type) == H5T_STRING, "attribute is not a string");
   require_plausible_element_size(type, "a string attribute");
   const hssize_t count = std::max<hssize_t>(1, H5Sget_simple_extent_npoints(space));
-  // Attributes hold names and settings: a claim of more strings than that is a corrupt dataspace, refused
-  // before a buffer for them is allocated.
-  require_input(count <= (hssize_t{1} << 24), "a string attribute claims " + std::to_string(count) +
-                                                  " strings (more than 2^24: a corrupt file)");
+  // A claim of more strings than the file holds is a corrupt dataspace, refused before a buffer for them
+  // is allocated.
+  require_values_within_file(attribute, static_cast<std::uint64_t>(count), 16, "a string attribute");
   std::vector<std::string> values;
   if (H5Tis_variable_str(type) > 0) {
     Handle memory(vlen_utf8(), H5Tclose);

@@ -66,6 +66,7 @@ Array read_array(hid_t file, const std::string& name, const std::string& where) 
   const size_t size = H5Tget_size(type);
   const std::string what = where + ": " + name;
   require_plausible_element_size(type, what);
+  require_values_within_file(dataset, count, std::max<size_t>(size, 8), what);
   if (type_class == H5T_FLOAT) {
     array.values = read_column<double>(dataset, H5T_NATIVE_DOUBLE, count, what);
   } else if (type_class == H5T_INTEGER && size == 1 && H5Tget_sign(type) == H5T_SGN_NONE) {
@@ -151,6 +152,33 @@ void require_plausible_element_size(std::int64_t type_id, const std::string& wha
     require_input(size <= (size_t{1} << 20), what + ": its fixed-length strings claim " +
                                                  std::to_string(size) +
                                                  " bytes each (more than 1 MiB: a corrupt file)");
+}
+
+namespace {
+
+/// The size in bytes of the file holding `object_id`, or 0 when HDF5 cannot tell.
+std::uint64_t file_size_of(hid_t object_id) {
+  const hid_t file = H5Iget_file_id(object_id);
+  if (file < 0) return 0;
+  hsize_t size = 0;
+  if (H5Fget_filesize(file, &size) < 0) size = 0;
+  H5Fclose(file);
+  return size;
+}
+
+}  // namespace
+
+bool values_fit_in_file(std::int64_t object_id, std::uint64_t values, std::size_t element_size) {
+  const std::uint64_t limit = 1100 * file_size_of(object_id) + (std::uint64_t{1} << 20);
+  return element_size == 0 || values <= limit / element_size;
+}
+
+void require_values_within_file(std::int64_t object_id, std::uint64_t values, std::size_t element_size,
+                                const std::string& what) {
+  require_input(values_fit_in_file(object_id, values, element_size),
+                what + " claims " + std::to_string(values) + " values, more than its file of " +
+                    std::to_string(file_size_of(object_id)) +
+                    " bytes can hold even compressed (a corrupt file)");
 }
 
 Array Array::from(const Eigen::MatrixXd& matrix) {

@@ -11,4 +11,6 @@ set_tests_properties(reliability_bad_inputs PROPERTIES TIMEOUT 900)
 dexsynth_add_test(test_numerical_faults SOURCES test_numerical_faults.cpp LIBS dexsynth::sim dexsynth::solver)
 
 # The inputs fuzzing found (tests/reliability/regressions/), through the readers of the normal build.
-dexsynth_add_test(test_reader_regressions SOURCES test_reader_regressions.cpp LIBS dexsynth::io dexsynth::geometry)
+find_package(HDF5 REQUIRED COMPONENTS C)
+dexsynth_add_test(test_reader_regressions SOURCES test_reader_regressions.cpp
+                  LIBS dexsynth::io dexsynth::geometry hdf5::hdf5)

@@ -2,12 +2,17 @@
 // build's readers: each is refused with an InputError naming the file and what is wrong, and no file of
 // that folder makes a reader throw anything else (or crash, under scripts/sanitize.sh asan).
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <string>
 
+#include <tuple>
+#include <vector>
+
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/geometry/triangle_mesh.h"
@@ -103,13 +108,58 @@ TEST(ReaderRegressions, TableClaimingTrillionsOfRowsIsRefusedBeforeAllocating) {
 
 // A results file whose float dataset's datatype message claims 4,278,124,552 bytes per number (fuzz_table,
 // round 7): HDF5 allocated and zeroed a conversion buffer of three such numbers (4.2 GB resident, 25 s)
-// before its read failed. Refused from the datatype, before reading.
-TEST(ReaderRegressions, NumbersClaimingGigabytesEachAreRefusedBeforeReading) {
+// before its read failed. Refused at once (its strings are corrupt too, which the string check finds first).
+TEST(ReaderRegressions, NumbersClaimingGigabytesEachAreRefusedQuickly) {
   const std::filesystem::path file = kFolder / "hdf5_4gb_float_type.h5";
+  const auto start = std::chrono::steady_clock::now();
   const std::string message = refusal([&] { read_table(file); });
   EXPECT_NE(message.find(file.string()), std::string::npos) << message;
-  EXPECT_NE(message.find("energy_force_closure: its numbers claim 4278124552 bytes each"), std::string::npos)
-      << message;
+  EXPECT_NE(message.find("corrupt"), std::string::npos) << message;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 10.0);
+}
+
+// The element sizes HDF5 types can have in a real file pass; what only a corrupt datatype message claims
+// does not (HDF5's own types, resized).
+TEST(ReaderRegressions, ElementSizesBeyondRealTypesAreRefused) {
+  const auto sized = [](hid_t base, size_t size) {
+    const hid_t type = H5Tcopy(base);
+    H5Tset_size(type, size);
+    return type;
+  };
+  for (const auto& [base, size, plausible] :
+       std::vector<std::tuple<hid_t, size_t, bool>>{{H5T_IEEE_F64LE, 8, true},
+                                                    {H5T_IEEE_F32BE, 4, true},
+                                                    {H5T_STD_I64LE, 16, true},
+                                                    {H5T_IEEE_F64LE, 4096, false},
+                                                    {H5T_STD_U8LE, 1 << 20, false},
+                                                    {H5T_C_S1, 255, true},
+                                                    {H5T_C_S1, 2 << 20, false}}) {
+    const hid_t type = sized(base, size);
+    if (plausible)
+      EXPECT_NO_THROW(require_plausible_element_size(type, "t")) << size;
+    else
+      EXPECT_NE(refusal([&] { require_plausible_element_size(type, "t"); }).find(std::to_string(size)),
+                std::string::npos);
+    H5Tclose(type);
+  }
+}
+
+// A results file and a grasp file whose string references claim gigabytes (fuzz_table, fuzz_grasp_file,
+// round 8): HDF5 allocated and zeroed what they claimed, 1.7 to 8.4 GB resident and 10 to 31 s, before the
+// reads failed. The string-reading child has 1 GiB of address space to spare, and a read it cannot make
+// refuses the file.
+TEST(ReaderRegressions, StringReferencesClaimingGigabytesAreRefusedQuickly) {
+  for (const char* name :
+       {"hdf5_vlen_reference_claims_gigabytes.h5", "hdf5_vlen_reference_claims_gigabytes_grasps.h5"}) {
+    const std::filesystem::path file = kFolder / name;
+    const auto start = std::chrono::steady_clock::now();
+    const std::string message = refusal([&] { read_table(file); });
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("HDF5 could not read its variable-length strings"), std::string::npos) << message;
+    EXPECT_NE(refusal([&] { read_grasp_file(file); }).find("variable-length strings"), std::string::npos);
+    // Not a timing test: 10 s is fifty times the refusal's cost, a tenth of HDF5's zeroing.
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 10.0) << name;
+  }
 }
 
 // A grasp file whose string attribute fails to read part-way (fuzz_grasp_file): refused, naming the file.

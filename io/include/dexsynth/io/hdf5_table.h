@@ -100,6 +100,16 @@ void check_global_heaps(const std::filesystem::path& path);
 /// and 25 s before the read failed. Every reader of numbers and strings calls it before reading.
 void require_plausible_element_size(std::int64_t type_id, const std::string& what);
 
+/// Whether `values` elements of `element_size` bytes could come from the file holding the dataset or
+/// attribute `object_id` (an hid_t): at most 1,100 times the file's size (deflate, HDF5's strongest
+/// standard filter, expands at most about 1,032 times) plus 1 MiB. A corrupt dataspace can claim any count,
+/// and readers allocate for it (fuzz_table, fuzz_grasp_file: 8 GB and 36 s for a 6 kB file).
+bool values_fit_in_file(std::int64_t object_id, std::uint64_t values, std::size_t element_size);
+
+/// Throws InputError naming `what` unless values_fit_in_file.
+void require_values_within_file(std::int64_t object_id, std::uint64_t values, std::size_t element_size,
+                                const std::string& what);
+
 /// Writes the table to `path` atomically: into a temporary file beside it, flushed to disk, then renamed,
 /// so a reader (or a run killed at any moment) sees the old file or the whole new one, never a part.
 /// Throws InputError when the folder is not writable, std::runtime_error when writing fails (a full disk);
