@@ -396,7 +396,7 @@ std::vector<TriangleMesh> read_ply(const std::filesystem::path& path, const Eige
           triangles.push_back({polygon[0], polygon[k], polygon[k + 1]});
       }
       if (is_vertex) {
-        require_usable_vertex(point, "mesh '" + file + "': vertex " + std::to_string(entry));
+        require_usable_vertex(point, [&] { return "mesh '" + file + "': vertex " + std::to_string(entry); });
         vertices.push_back(point);
       }
     }

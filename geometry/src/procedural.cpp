@@ -346,8 +346,10 @@ ProceduralShape ProceduralShape::parse(const std::string& spec) {
   if (name == "box")
     return expect(3, "x,y,z edge lengths"),
            named([&] { return box(Eigen::Vector3d(values[0], values[1], values[2])); });
-  if (name == "cylinder") return expect(2, "radius,length"), named([&] { return cylinder(values[0], values[1]); });
-  if (name == "capsule") return expect(2, "radius,length"), named([&] { return capsule(values[0], values[1]); });
+  if (name == "cylinder")
+    return expect(2, "radius,length"), named([&] { return cylinder(values[0], values[1]); });
+  if (name == "capsule")
+    return expect(2, "radius,length"), named([&] { return capsule(values[0], values[1]); });
   if (name == "ellipsoid")
     return expect(3, "semi-axes a,b,c"),
            named([&] { return ellipsoid(Eigen::Vector3d(values[0], values[1], values[2])); });

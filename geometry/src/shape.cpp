@@ -13,10 +13,14 @@ namespace dexsynth {
 
 const char* to_string(ShapeType type) {
   switch (type) {
-    case ShapeType::kBox: return "box";
-    case ShapeType::kSphere: return "sphere";
-    case ShapeType::kCylinder: return "cylinder";
-    case ShapeType::kMesh: return "mesh";
+    case ShapeType::kBox:
+      return "box";
+    case ShapeType::kSphere:
+      return "sphere";
+    case ShapeType::kCylinder:
+      return "cylinder";
+    case ShapeType::kMesh:
+      return "mesh";
   }
   return "unknown";
 }
@@ -61,9 +65,12 @@ double Shape::surface_area() const {
   switch (type) {
     case ShapeType::kBox:
       return 2.0 * (box_size.x() * box_size.y() + box_size.y() * box_size.z() + box_size.z() * box_size.x());
-    case ShapeType::kSphere: return 4.0 * pi * radius * radius;
-    case ShapeType::kCylinder: return 2.0 * pi * radius * (radius + length);
-    case ShapeType::kMesh: return mesh->surface_area();
+    case ShapeType::kSphere:
+      return 4.0 * pi * radius * radius;
+    case ShapeType::kCylinder:
+      return 2.0 * pi * radius * (radius + length);
+    case ShapeType::kMesh:
+      return mesh->surface_area();
   }
   return 0.0;
 }
@@ -73,16 +80,17 @@ TriangleMesh Shape::tessellate(int segments) const {
   segments = std::max(segments, 4);
   TriangleMesh out;
   switch (type) {
-    case ShapeType::kMesh: return *mesh;
+    case ShapeType::kMesh:
+      return *mesh;
     case ShapeType::kBox: {
       const Eigen::Vector3d h = 0.5 * box_size;
       out.vertices.resize(8, 3);
       for (int i = 0; i < 8; ++i)
-        out.vertices.row(i) = Eigen::Vector3d((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(),
-                                              (i & 4) ? h.z() : -h.z());
+        out.vertices.row(i) =
+            Eigen::Vector3d((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 4) ? h.z() : -h.z());
       out.faces.resize(12, 3);
-      out.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1,
-          3, 5, 3, 7, 5;
+      out.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6,
+          1, 3, 5, 3, 7, 5;
       return out;
     }
     case ShapeType::kSphere: {
@@ -119,7 +127,8 @@ TriangleMesh Shape::tessellate(int segments) const {
       for (int s = 0; s < segments; ++s) {
         const double phi = 2 * pi * s / segments;
         out.vertices.row(2 + s) = Eigen::Vector3d(radius * std::cos(phi), radius * std::sin(phi), h);
-        out.vertices.row(2 + segments + s) = Eigen::Vector3d(radius * std::cos(phi), radius * std::sin(phi), -h);
+        out.vertices.row(2 + segments + s) =
+            Eigen::Vector3d(radius * std::cos(phi), radius * std::sin(phi), -h);
       }
       out.faces.resize(4 * segments, 3);
       for (int s = 0; s < segments; ++s) {

@@ -66,10 +66,14 @@ TriangleMesh merge_meshes(const std::vector<TriangleMesh>& meshes) {
 
 namespace detail {
 
-void require_usable_vertex(const Eigen::Vector3d& vertex, const std::string& what) {
+constexpr double kMaxCoordinate = 1e6;
+
+bool is_usable_vertex(const Eigen::Vector3d& vertex) {
+  return vertex.allFinite() && vertex.cwiseAbs().maxCoeff() <= kMaxCoordinate;
+}
+
+void throw_unusable_vertex(const Eigen::Vector3d& vertex, const std::string& what) {
   require_input(vertex.allFinite(), what + " is not finite (NaN or infinity)");
-  constexpr double kMaxCoordinate = 1e6;
-  if (vertex.cwiseAbs().maxCoeff() <= kMaxCoordinate) return;
   std::ostringstream text;
   text << what << " at (" << vertex.x() << ", " << vertex.y() << ", " << vertex.z() << ") is beyond +-"
        << kMaxCoordinate << " (a corrupt file, or wrong units)";
@@ -91,9 +95,10 @@ void collect_pieces(const aiScene& scene, const aiNode& node, const aiMatrix4x4&
     for (unsigned v = 0; v < source.mNumVertices; ++v) {
       const aiVector3D p = transform * source.mVertices[v];
       piece.vertices.row(v) = Eigen::Vector3d(p.x * scale.x(), p.y * scale.y(), p.z * scale.z());
-      detail::require_usable_vertex(
-          piece.vertices.row(v).transpose(),
-          "mesh '" + file + "': vertex " + std::to_string(v) + " of piece '" + source.mName.C_Str() + "'");
+      detail::require_usable_vertex(piece.vertices.row(v).transpose(), [&] {
+        return "mesh '" + file + "': vertex " + std::to_string(v) + " of piece '" + source.mName.C_Str() +
+               "'";
+      });
     }
     int num_triangles = 0;
     for (unsigned f = 0; f < source.mNumFaces; ++f) num_triangles += source.mFaces[f].mNumIndices == 3;
@@ -140,7 +145,7 @@ std::vector<TriangleMesh> read_obj_vertices_and_faces(const std::filesystem::pat
       require_input(static_cast<bool>(fields >> p.x() >> p.y() >> p.z()),
                     where + ": 'v' needs three numbers");
       p = p.cwiseProduct(scale);
-      detail::require_usable_vertex(p, where + ": vertex " + std::to_string(vertices.size()));
+      detail::require_usable_vertex(p, [&] { return where + ": vertex " + std::to_string(vertices.size()); });
       vertices.push_back(p);
     } else if (tag == "o" || tag == "g") {
       if (!piece_faces.back().empty()) piece_faces.emplace_back(), piece_names.emplace_back();
