@@ -10,3 +10,12 @@ target_compile_definitions(dexsynth PRIVATE DEXSYNTH_VERSION="${PROJECT_VERSION}
 install(TARGETS dexsynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/export_dro.py ${PROJECT_SOURCE_DIR}/scripts/plot_dataset.py
   DESTINATION ${CMAKE_INSTALL_DATADIR}/dexsynth/scripts)
+# The learned network's commands (`dexsynth dro train|predict` run it): their own program, so that only
+# they load libtorch.
+if(DEXSYNTH_WITH_TORCH)
+  add_executable(dexsynth-learn learning_commands.cpp synthesis_cli.cpp)
+  target_link_libraries(dexsynth-learn PRIVATE dexsynth::learning dexsynth::dro dexsynth::dataset dexsynth::io
+    CLI11::CLI11 nlohmann_json::nlohmann_json dexsynth_warnings)
+  target_compile_definitions(dexsynth-learn PRIVATE DEXSYNTH_VERSION="${PROJECT_VERSION}")
+  install(TARGETS dexsynth-learn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -3,9 +3,14 @@
 // noise; rough starts from grasps). docs/DRO.md, docs/FORMAT.md.
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <system_error>
+
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
@@ -311,6 +316,43 @@ void add_refine_command(CLI::App& app) {
   });
 }
 
+// `dro train` and `dro predict` run dexsynth-learn, installed beside this program where the build had
+// libtorch (DEXSYNTH_WITH_TORCH): only those commands then pay libtorch's loading time. Every argument
+// after the command's name goes to it as it is, --help included.
+void add_learning_commands(CLI::App* dro_command) {
+  const std::pair<const char*, const char*> commands[] = {
+      {"train",
+       "Train the learned D(R,O) network on a grasp dataset (needs a build with libtorch: docs/LEARNING.md); "
+       "`dexsynth dro train --help` for its options"},
+      {"predict",
+       "Grasps from a trained D(R,O) network: matrices -> recovery -> refinement (needs a build with "
+       "libtorch); `dexsynth dro predict --help` for its options"}};
+  for (const auto& [name, description] : commands) {
+    CLI::App* command = dro_command->add_subcommand(name, description);
+    command->prefix_command();
+    command->allow_extras();
+    command->set_help_flag();
+    const std::string subcommand = name;
+    command->callback([command, subcommand] {
+      std::error_code failed;
+      const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", failed);
+      const std::filesystem::path program = self.parent_path() / "dexsynth-learn";
+      require_input(!failed && std::filesystem::exists(program),
+                    "`dro " + subcommand + "` needs dexsynth-learn beside " + self.string() +
+                        ", which a build with libtorch makes (apt install libtorch-dev libopenblas-dev, then "
+                        "cmake -DDEXSYNTH_WITH_TORCH=ON; docs/LEARNING.md)");
+      std::vector<std::string> arguments{program.string(), subcommand};
+      for (const std::string& argument : command->remaining()) arguments.push_back(argument);
+      std::vector<char*> argv;
+      for (std::string& argument : arguments) argv.push_back(argument.data());
+      argv.push_back(nullptr);
+      std::cout.flush();
+      ::execv(program.c_str(), argv.data());
+      throw std::system_error(errno, std::generic_category(), "cannot run " + program.string());
+    });
+  }
+}
+
 void add_dro_subcommands(CLI::App& app) {
   CLI::App* dro_command = app.add_subcommand(
       "dro", "D(R,O) matrices: exact matrices of grasps (training targets, tests), rough starts");
@@ -428,6 +470,7 @@ void add_dro_subcommands(CLI::App& app) {
     write_grasp_file(p->out, grasps);
     std::cout << "dro perturb: " << grasps.q.rows() << " grasps -> " << p->out << "\n";
   });
+  add_learning_commands(dro_command);
 }
 
 }  // namespace

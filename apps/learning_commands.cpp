@@ -1,0 +1,330 @@
+// `dexsynth dro train` and `dexsynth dro predict`: the learned D(R,O) network (docs/LEARNING.md). They live
+// in their own program, dexsynth-learn, which `dexsynth dro train|predict` runs: libtorch takes about
+// 0.6 s to load, which every other dexsynth command would otherwise pay.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <system_error>
+
+#include <CLI/CLI.hpp>
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "cli_parsing.h"
+#include "dexsynth/core/error.h"
+#include "dexsynth/core/hash.h"
+#include "dexsynth/dataset/synthesis_table.h"
+#include "dexsynth/dro/refine.h"
+#include "dexsynth/io/hdf5_table.h"
+#include "dexsynth/kinematics/forward_kinematics.h"
+#include "dexsynth/learning/training.h"
+#include "dexsynth/solver/options_json.h"
+#include "synthesis_cli.h"
+
+namespace dexsynth::cli {
+namespace {
+
+using learning::DroNetConfig;
+
+DroNetConfig parse_config(const std::string& name) {
+  if (name == "small") return DroNetConfig::small();
+  if (name == "paper") return DroNetConfig::paper();
+  throw UsageError("--config: '" + name + "' is neither 'small' nor 'paper'");
+}
+
+HandModel hand_for_points(const std::string& urdf, int points) {
+  HandModelOptions options;
+  options.point_cloud_size = points;  // the network's cloud size
+  return HandModel::from_urdf(urdf, options);
+}
+
+// Keeps the first line (the header) and the rows of steps <= `step` of a CSV log: a resumed run's log then
+// reads as the uninterrupted run's.
+void truncate_log(const std::filesystem::path& path, int64_t step) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::string header, line, kept;
+  std::getline(in, header);
+  kept = header + "\n";
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    if (std::stoll(line.substr(0, line.find(','))) > step) break;
+    kept += line + "\n";
+  }
+  in.close();
+  std::ofstream(path, std::ios::trunc) << kept;
+}
+
+void add_train(CLI::App& app) {
+  struct Args {
+    std::string dataset, hand, out, config = "small", object_cloud = "random", q = "q";
+    int64_t steps = 1000, batch = 8, checkpoint_every = 50, validation = 32;
+    double learning_rate = 1e-4, validate_fraction = 0.125;
+    std::uint64_t seed = 0;
+    int threads = 2;
+    bool resume = false, quiet = false, progress = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* command = app.add_subcommand(
+      "train",
+      "Train the D(R,O) network on a grasp dataset (dataset build's grasps.h5 or a filtered file): the "
+      "paper's losses (L1 on D, KL, SE(3), penetration depth), Adam; OUT/model.pt is written every "
+      "--checkpoint-every steps and at the end (atomically), OUT/train_log.csv and OUT/validation.csv "
+      "(unseen objects) as it goes; --resume continues a run exactly");
+  command->add_option("--dataset", args->dataset, "Grasp dataset (HDF5, with its object table)")
+      ->required()
+      ->check(existing_file());
+  command->add_option("--hand", args->hand, "Hand URDF the dataset's grasps are of")
+      ->required()
+      ->check(existing_file());
+  command->add_option("--out", args->out, "Output folder (model.pt, train_log.csv, validation.csv)")
+      ->required();
+  command->add_option("--config", args->config, "Network size: small (2 CPU cores) or paper")
+      ->capture_default_str();
+  command->add_option("--steps", args->steps, "Optimiser steps in all (a resumed run stops there too)")
+      ->capture_default_str();
+  command->add_option("--batch-size", args->batch, "Grasps per step")->capture_default_str();
+  command->add_option("--lr", args->learning_rate, "Adam's learning rate")->capture_default_str();
+  command->add_option("--checkpoint-every", args->checkpoint_every, "Steps between model files")
+      ->capture_default_str();
+  command->add_option("--validation-grasps", args->validation, "Grasps of unseen objects evaluated")
+      ->capture_default_str();
+  command->add_option("--object-cloud", args->object_cloud, "random (noisy) or partial (appendix C)")
+      ->capture_default_str();
+  command->add_option("--q", args->q, "The grasps' dataset: q, or a filtered file's paper/q_final")
+      ->capture_default_str();
+  command
+      ->add_option("--validate-fraction", args->validate_fraction,
+                   "Objects held out as unseen (dataset export's split with the same seed)")
+      ->capture_default_str();
+  command->add_option("--seed", args->seed, "Seed of the weights, batches, data and split")
+      ->capture_default_str();
+  command->add_option("--threads", args->threads, "libtorch threads (results depend on it)")
+      ->capture_default_str();
+  command->add_flag("--resume", args->resume, "Continue the run in OUT from its model.pt");
+  command->add_flag("--quiet", args->quiet, "No progress line");
+  command->add_flag("--progress", args->progress, "Progress line even when stderr is not a terminal");
+  command->callback([args] {
+    require_usage(args->steps > 0, "--steps: must be > 0");
+    require_usage(args->checkpoint_every > 0, "--checkpoint-every: must be > 0");
+    require_usage(args->threads > 0, "--threads: must be > 0");
+    DroNetConfig config = parse_config(args->config);
+    learning::TrainingDataOptions data_options;
+    data_options.points = static_cast<int>(config.points);
+    data_options.object_cloud =
+        as_usage([&] { return learning::object_cloud_from_string(args->object_cloud, "--object-cloud"); });
+    data_options.q_dataset = args->q;
+    data_options.validate_fraction = args->validate_fraction;
+    data_options.split_seed = args->seed;
+    data_options.seed = args->seed;
+    as_usage([&] { data_options.validate(); });
+    learning::TrainOptions options;
+    options.batch_size = args->batch;
+    options.learning_rate = args->learning_rate;
+    options.seed = args->seed;
+    options.validation_grasps = args->validation;
+    torch::set_num_threads(args->threads);
+
+    const std::filesystem::path out(args->out), model_file = out / "model.pt";
+    const std::filesystem::path log_file = out / "train_log.csv", validation_file = out / "validation.csv";
+    require_usage(args->resume || !std::filesystem::exists(model_file),
+                  "--out '" + args->out + "' holds a model.pt already: add --resume to continue it");
+    std::filesystem::create_directories(out);
+    const HandModel hand = hand_for_points(args->hand, data_options.points);
+    const learning::DroTrainingSet data = learning::DroTrainingSet::load(args->dataset, hand, data_options);
+    learning::DroTrainer trainer(data, config, options);
+    if (args->resume && std::filesystem::exists(model_file)) trainer.resume(model_file);
+    if (trainer.steps_done() == 0) {
+      std::ofstream(log_file, std::ios::trunc) << "step,epoch,total,l1,kl,se3,depth,skipped,seconds\n";
+      std::ofstream(validation_file, std::ios::trunc) << "step,total,l1,kl,se3,depth,prior_l1,grasps\n";
+    } else {
+      truncate_log(log_file, trainer.steps_done());
+      truncate_log(validation_file, trainer.steps_done());
+    }
+    std::cerr << "dro train: " << data.train_examples().size() << " grasps on " << data.split().train.size()
+              << " train objects, " << data.validate_examples().size() << " on "
+              << data.split().validate.size() << " unseen; " << learning::parameter_count(*trainer.model())
+              << " parameters; step " << trainer.steps_done() << " of " << args->steps << "\n";
+    ProgressLine progress("dro train", "steps", show_progress(args->quiet, args->progress));
+    std::ofstream log(log_file, std::ios::app), validation(validation_file, std::ios::app);
+    log << std::setprecision(9);
+    validation << std::setprecision(9);
+    const auto checkpoint = [&] {
+      const learning::Evaluation e = trainer.evaluate();
+      validation << trainer.steps_done() << "," << e.total << "," << e.l1 << "," << e.kl << "," << e.se3
+                 << "," << e.depth << "," << e.prior_l1 << "," << e.grasps << "\n";
+      validation.flush();
+      log.flush();
+      trainer.save(model_file);
+      return e;
+    };
+    double recent = NAN;
+    while (trainer.steps_done() < args->steps) {
+      const auto start = std::chrono::steady_clock::now();
+      const learning::StepRecord r = trainer.step();
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      log << r.step << "," << r.epoch << "," << r.total << "," << r.l1 << "," << r.kl << "," << r.se3 << ","
+          << r.depth << "," << (r.skipped ? 1 : 0) << "," << seconds << "\n";
+      recent = std::isnan(recent) ? r.total : 0.9 * recent + 0.1 * r.total;
+      std::ostringstream label;
+      label << "loss " << std::setprecision(4) << recent
+            << (r.skipped ? " (a step skipped: non-finite)" : "");
+      progress.update(static_cast<long>(trainer.steps_done()), static_cast<long>(args->steps), label.str());
+      if (trainer.steps_done() % args->checkpoint_every == 0 || trainer.steps_done() == args->steps)
+        checkpoint();
+    }
+    progress.finish();
+    if (!std::filesystem::exists(model_file)) checkpoint();  // --steps reached before this run started
+    const learning::Evaluation e = trainer.evaluate();
+    std::cout << "dro train: step " << trainer.steps_done() << "; unseen objects (" << e.grasps
+              << " grasps): L1 " << std::setprecision(4) << 1000 * e.l1 << " mm with the posterior, "
+              << 1000 * e.prior_l1 << " mm with the prior; -> " << model_file.string() << "\n";
+  });
+}
+
+void add_predict(CLI::App& app) {
+  struct Args {
+    std::string hand, object, model, out;
+    int n = 16;
+    std::uint64_t seed = 0;
+    bool recovery_only = false, quiet = false;
+    SynthesisArgs synthesis;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* command = app.add_subcommand(
+      "predict",
+      "Grasps from a trained D(R,O) network: the hand's cloud at -n random orientations (joints near their "
+      "lower limits) and the object's cloud -> matrices (prior latent) -> multilateration, Kabsch, IK -> "
+      "refinement with the energies of `generate` (or --recovery-only); writes the grasp file of `refine`");
+  command->add_option("--hand", args->hand, "Hand URDF (the one the model was trained on)")
+      ->required()
+      ->check(existing_file());
+  command->add_option("--object", args->object, "Object mesh (OBJ, STL, PLY) or a procedural spec")
+      ->required()
+      ->check(object_argument());
+  command->add_option("--model", args->model, "Model file of `dro train` (OUT/model.pt)")
+      ->required()
+      ->check(existing_file());
+  command->add_option("-n,--num-grasps", args->n, "Grasps")->capture_default_str();
+  command->add_option("--out", args->out, "Output grasp file (HDF5, written atomically at the end)")
+      ->required();
+  command->add_option("--seed", args->seed, "Seed of the orientations, latents, object cloud, contacts")
+      ->capture_default_str();
+  command->add_flag("--recovery-only", args->recovery_only,
+                    "No refinement: the recovered grasps as they are (the seed's own pipeline)");
+  add_synthesis_options(command, args->synthesis);
+  command->add_flag("--quiet", args->quiet, "No summary line");
+  command->callback([args] {
+    require_usage(args->n > 0, "-n: must be > 0");
+    require_writable_output(args->out, "--out");
+    dro::RefineOptions options;
+    options.synthesis = as_usage(
+        [&] { return make_synthesis_options(args->synthesis, dro::refinement_synthesis_defaults()); });
+    options.synthesis.seed = args->seed;
+    if (args->recovery_only) options.synthesis.solver = RefinementSolver::kExploreOnly;
+    torch::set_num_threads(std::max(1, options.synthesis.threads > 0 ? options.synthesis.threads : 2));
+    const learning::LoadedModel loaded = learning::load_model(args->model);
+    const int points = static_cast<int>(loaded.info.config.points);
+    const HandModel hand = hand_for_points(args->hand, points);
+    require_input(hand.name() == loaded.info.hand_name,
+                  "--model '" + args->model + "' was trained on hand '" + loaded.info.hand_name +
+                      "', --hand is '" + hand.name() + "'");
+    const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
+                                                         {}, args->synthesis.solid_with_pieces());
+    const auto start = std::chrono::steady_clock::now();
+    // The object cloud: `points` of its surface samples, as in training (without the noise).
+    learning::TrainingObject object;
+    object.name = target.model->name();
+    Random surface_random(split_seed(args->seed, fnv1a(object.name)));
+    object.surface = target.model->sample_surface(loaded.info.data.object_samples, surface_random);
+    learning::TrainingDataOptions data = loaded.info.data;
+    data.object_noise = 0.0;
+    data.validate_fraction = 0.0;
+    // Each grasp's robot input: a uniformly random base orientation, then the training's initial pose
+    // around it (joints near their lower limits).
+    std::vector<learning::TrainingExample> examples;
+    Random random(split_seed(args->seed, 0x9e0000ULL));
+    for (int i = 0; i < args->n; ++i) {
+      Eigen::VectorXd q = hand.independent_from_full(hand.canonical_full_configuration());
+      const Eigen::Quaterniond orientation(
+          Eigen::AngleAxisd(2 * M_PI * random.uniform(), random.unit_vector()));
+      q.head<3>() = 0.2 * (orientation * Eigen::Vector3d::UnitZ());
+      q.segment<3>(3) = orientation.toRotationMatrix().eulerAngles(0, 1, 2);
+      examples.push_back({0, hand.full_from_independent(q)});
+    }
+    const learning::DroTrainingSet set(hand, {object}, examples, data);
+    std::vector<int> all(examples.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+    std::vector<dro::RefineInput> inputs;
+    {
+      torch::NoGradGuard no_grad;
+      learning::DroNet model = loaded.model;
+      for (size_t first = 0; first < all.size(); first += 8) {  // batches of 8: bounded memory
+        const std::vector<int> part(all.begin() + static_cast<long>(first),
+                                    all.begin() + static_cast<long>(std::min(all.size(), first + 8)));
+        const learning::TrainingBatch batch = set.batch(part, args->seed);
+        for (size_t b = 0; b < part.size(); ++b) {
+          const learning::DroNetOutput output =
+              model->forward(batch.robot.slice(0, b, b + 1), batch.object.slice(0, b, b + 1), {},
+                             split_seed(args->seed, first + b));
+          const torch::Tensor cloud = batch.object[b].to(torch::kFloat64).contiguous();
+          Points3 object_W(cloud.size(0), 3);
+          std::copy(cloud.data_ptr<double>(), cloud.data_ptr<double>() + cloud.numel(), object_W.data());
+          inputs.push_back(dro::RefineInput::matrix(learning::to_eigen_matrix(output.matrix[0]), object_W));
+        }
+      }
+    }
+    const double network_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const dro::RefineResult result = dro::refine_batch(hand, target.view(), inputs, options);
+    Table table = synthesis_table(hand, result.as_synthesis_result());
+    table.set_attribute("object", target.model->name());
+    nlohmann::json run = nlohmann::json::parse(synthesis_options_json(options.synthesis));
+    run["command"] = "dro predict";
+    run["hand_urdf"] = args->hand;
+    run["object"] = args->object;
+    run["model"] = args->model;
+    run["model_step"] = loaded.info.step;
+    run["seed"] = args->seed;
+    run["recovery_only"] = args->recovery_only;
+    run["version"] = DEXSYNTH_VERSION;
+    table.set_attribute("options", run.dump());
+    write_table(args->out, table);
+    if (args->quiet) return;
+    std::cout << "dro predict: " << result.grasps.size() << " grasps of " << hand.name() << " on "
+              << target.model->name() << ": network " << std::fixed << std::setprecision(2) << network_seconds
+              << " s, recovery and refinement " << result.seconds << " s -> " << args->out << "\n";
+  });
+}
+
+}  // namespace
+}  // namespace dexsynth::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"dexsynth-learn: the learned D(R,O) network (run as `dexsynth dro train|predict`)"};
+  app.set_version_flag("--version", std::string("dexsynth ") + DEXSYNTH_VERSION);
+  app.require_subcommand(1);
+  dexsynth::cli::add_train(app);
+  dexsynth::cli::add_predict(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error) == 0 ? 0 : 2;
+  } catch (const dexsynth::cli::UsageError& error) {
+    std::cerr << "dexsynth: error: " << error.what() << "\n";
+    return 2;
+  } catch (const dexsynth::InputError& error) {
+    std::cerr << "dexsynth: error: " << error.what() << "\n";
+    return 1;
+  } catch (const std::exception& error) {
+    std::cerr << "dexsynth: error: " << error.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
