@@ -47,12 +47,15 @@ if(dexsynth_python_help STREQUAL "Build the pybind11 module")
   unset(DEXSYNTH_WITH_PYTHON CACHE)
 endif()
 option(DEXSYNTH_WITH_PYTHON "Build the pybind11 module (python/)" ${dexsynth_python_default})
-# The learned D(R,O) network (learning/, docs/LEARNING.md) on libtorch (Debian's libtorch-dev). Off by default:
-# CI does not install libtorch yet, and a binary linking it loads about 490 MB of libraries.
-option(DEXSYNTH_WITH_TORCH "Build the libtorch-based learned initialiser (learning/)" OFF)
+# The learned D(R,O) network (learning/, docs/LEARNING.md) on libtorch (Debian's libtorch-dev): on where
+# libtorch is installed. Only dexsynth-learn and the learning tests link it (it loads about 490 MB of
+# libraries); `dexsynth dro train|predict` run dexsynth-learn.
+find_package(Torch CONFIG QUIET)
+option(DEXSYNTH_WITH_TORCH "Build the libtorch-based learned initialiser (learning/)" ${Torch_FOUND})
 if(DEXSYNTH_WITH_TORCH)
   find_package(Torch CONFIG REQUIRED)
 endif()
+message(STATUS "dexsynth: libtorch (learning/, dexsynth-learn) ${DEXSYNTH_WITH_TORCH}")
 
 include(CMakePackageConfigHelpers)
 

@@ -74,9 +74,13 @@ void add_train(CLI::App& app) {
   CLI::App* command = app.add_subcommand(
       "train",
       "Train the D(R,O) network on a grasp dataset (dataset build's grasps.h5 or a filtered file): the "
-      "paper's losses (L1 on D, KL, SE(3), penetration depth), Adam; OUT/model.pt is written every "
-      "--checkpoint-every steps and at the end (atomically), OUT/train_log.csv and OUT/validation.csv "
-      "(unseen objects) as it goes; --resume continues a run exactly");
+      "paper's losses (L1 on D, KL, SE(3), penetration depth), Adam; every --checkpoint-every steps and at "
+      "the "
+      "end OUT/checkpoint.pt (for --resume, which continues a run exactly) and OUT/model.pt (weights only, "
+      "for "
+      "`dro predict`) are written atomically, OUT/train_log.csv and OUT/validation.csv (unseen objects) as "
+      "it "
+      "goes");
   command->add_option("--dataset", args->dataset, "Grasp dataset (HDF5, with its object table)")
       ->required()
       ->check(existing_file());
@@ -107,7 +111,7 @@ void add_train(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--threads", args->threads, "libtorch threads (results depend on it)")
       ->capture_default_str();
-  command->add_flag("--resume", args->resume, "Continue the run in OUT from its model.pt");
+  command->add_flag("--resume", args->resume, "Continue the run in OUT from its checkpoint.pt");
   command->add_flag("--quiet", args->quiet, "No progress line");
   command->add_flag("--progress", args->progress, "Progress line even when stderr is not a terminal");
   command->callback([args] {
@@ -132,14 +136,19 @@ void add_train(CLI::App& app) {
     torch::set_num_threads(args->threads);
 
     const std::filesystem::path out(args->out), model_file = out / "model.pt";
+    const std::filesystem::path checkpoint_file = out / "checkpoint.pt";
     const std::filesystem::path log_file = out / "train_log.csv", validation_file = out / "validation.csv";
-    require_usage(args->resume || !std::filesystem::exists(model_file),
-                  "--out '" + args->out + "' holds a model.pt already: add --resume to continue it");
+    require_usage(args->resume || !std::filesystem::exists(checkpoint_file),
+                  "--out '" + args->out + "' holds a checkpoint.pt already: add --resume to continue it");
     std::filesystem::create_directories(out);
     const HandModel hand = hand_for_points(args->hand, data_options.points);
     const learning::DroTrainingSet data = learning::DroTrainingSet::load(args->dataset, hand, data_options);
     learning::DroTrainer trainer(data, config, options);
-    if (args->resume && std::filesystem::exists(model_file)) trainer.resume(model_file);
+    // The object split in the D(R,O) code's form (split_train_validate_objects.json): the same as
+    // `dataset export --format dro` with the same seed and fraction.
+    std::ofstream(out / "split.json", std::ios::trunc)
+        << nlohmann::json{{"train", data.split().train}, {"validate", data.split().validate}}.dump(1) << "\n";
+    if (args->resume && std::filesystem::exists(checkpoint_file)) trainer.resume(checkpoint_file);
     if (trainer.steps_done() == 0) {
       std::ofstream(log_file, std::ios::trunc) << "step,epoch,total,l1,kl,se3,depth,skipped,seconds\n";
       std::ofstream(validation_file, std::ios::trunc) << "step,total,l1,kl,se3,depth,prior_l1,grasps\n";
@@ -161,7 +170,8 @@ void add_train(CLI::App& app) {
                  << "," << e.depth << "," << e.prior_l1 << "," << e.grasps << "\n";
       validation.flush();
       log.flush();
-      trainer.save(model_file);
+      trainer.save(checkpoint_file);
+      trainer.save(model_file, /*with_optimizer=*/false);
       return e;
     };
     double recent = NAN;
@@ -180,7 +190,7 @@ void add_train(CLI::App& app) {
         checkpoint();
     }
     progress.finish();
-    if (!std::filesystem::exists(model_file)) checkpoint();  // --steps reached before this run started
+    if (!std::filesystem::exists(checkpoint_file)) checkpoint();  // --steps reached before this run started
     const learning::Evaluation e = trainer.evaluate();
     std::cout << "dro train: step " << trainer.steps_done() << "; unseen objects (" << e.grasps
               << " grasps): L1 " << std::setprecision(4) << 1000 * e.l1 << " mm with the posterior, "

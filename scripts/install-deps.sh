@@ -2,8 +2,8 @@
 # Installs the Debian packages dexsynth needs. Idempotent; run as root (or with sudo) on Debian 12.
 # Usage: scripts/install-deps.sh [--optional|--tests]   (--tests adds PyTorch, which the tests use to read
 # `dataset export --format dro` back, pytest for the Python module's tests and matplotlib for scripts/sweep.py;
-# --optional adds plotting and PyTorch for
-# `dataset export --format dro`; OSMesa + libpng and Open MPI are installed because `dexsynth render` and
+# --optional adds plotting, PyTorch for `dataset export --format dro`, and libtorch-dev with OpenBLAS for the
+# learned D(R,O) network (learning/, dexsynth-learn: built where libtorch-dev is found); OSMesa + libpng and Open MPI are installed because `dexsynth render` and
 # `dataset build` under mpirun are built by default when they are found)
 set -euo pipefail
 
@@ -20,7 +20,7 @@ packages=(
   libopenmpi-dev openmpi-bin
 )
 case "${1:-}" in
-  --optional) packages+=(python3-matplotlib python3-torch) ;;
+  --optional) packages+=(python3-matplotlib python3-torch libtorch-dev libopenblas-dev) ;;
   # the D(R,O) export test reads the file back with torch; tests/python runs under pytest; sweep.py plots
   --tests) packages+=(python3-torch python3-pytest python3-matplotlib) ;;
   "") ;;

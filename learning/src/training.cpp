@@ -373,13 +373,15 @@ ModelInfo DroTrainer::info() const {
   return info;
 }
 
-void DroTrainer::save(const std::filesystem::path& path) const {
+void DroTrainer::save(const std::filesystem::path& path, bool with_optimizer) const {
   torch::serialize::OutputArchive archive, model_archive, optimizer_archive;
   write_info(archive, info());
   model_->save(model_archive);
-  optimizer_->save(optimizer_archive);
   archive.write("model", model_archive);
-  archive.write("optimizer", optimizer_archive);
+  if (with_optimizer) {
+    optimizer_->save(optimizer_archive);
+    archive.write("optimizer", optimizer_archive);
+  }
   const std::filesystem::path temporary = path.string() + ".tmp";
   try {
     archive.save_to(temporary.string());
@@ -405,7 +407,9 @@ void DroTrainer::resume(const std::filesystem::path& path) {
   try {
     torch::serialize::InputArchive model_archive, optimizer_archive;
     archive.read("model", model_archive);
-    archive.read("optimizer", optimizer_archive);
+    require_input(
+        archive.try_read("optimizer", optimizer_archive),
+        where + ": holds no optimiser state (a model saved for inference): a run cannot resume from it");
     model_->load(model_archive);
     optimizer_->load(optimizer_archive);
   } catch (const c10::Error& error) {

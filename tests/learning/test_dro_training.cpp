@@ -303,8 +303,10 @@ TEST(Training, AResumedRunEqualsOneThatNeverStopped) {
   EXPECT_EQ(evaluation.grasps, 2);
   EXPECT_TRUE(std::isfinite(evaluation.prior_l1));
 
-  // The model file loads for inference with its configuration and history.
-  resumed.save(file);
+  // The model file loads for inference with its configuration and history; without the optimiser's
+  // state it cannot be resumed from.
+  resumed.save(file, /*with_optimizer=*/false);
+  EXPECT_THROW(DroTrainer(set, tiny_config(), options).resume(file), InputError);
   const LoadedModel loaded = load_model(file);
   EXPECT_EQ(loaded.info.step, 7);
   EXPECT_EQ(loaded.info.config.points, kPoints);

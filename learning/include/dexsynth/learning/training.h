@@ -114,11 +114,12 @@ class DroTrainer {
   ModelInfo info() const;
 
   /// Writes weights, BatchNorm statistics, Adam's state, the step and ModelInfo to `path` atomically
-  /// (temporary file, then rename): a kill leaves the previous file whole.
-  void save(const std::filesystem::path& path) const;
-  /// Restores a file written by save. Throws InputError naming the file and field when it is not such a
-  /// file, or when its configuration, data or training options differ from this trainer's (a run resumes
-  /// only with what started it).
+  /// (temporary file, then rename): a kill leaves the previous file whole. Without the optimiser's state
+  /// (`with_optimizer` false) the file is a third of the size and serves inference only.
+  void save(const std::filesystem::path& path, bool with_optimizer = true) const;
+  /// Restores a file written by save (with the optimiser). Throws InputError naming the file and field
+  /// when it is not such a file, has no optimiser state, or when its configuration, data or training options
+  /// differ from this trainer's (a run resumes only with what started it).
   void resume(const std::filesystem::path& path);
 
  private:
