@@ -23,8 +23,10 @@
 #include "dexsynth/dro/refine.h"
 #include "dexsynth/io/hdf5_table.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
+#include "dexsynth/learning/inference.h"
 #include "dexsynth/learning/training.h"
 #include "dexsynth/solver/options_json.h"
+#include "run_cli.h"
 #include "synthesis_cli.h"
 
 namespace dexsynth::cli {
@@ -248,48 +250,14 @@ void add_predict(CLI::App& app) {
     const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
                                                          {}, args->synthesis.solid_with_pieces());
     const auto start = std::chrono::steady_clock::now();
-    // The object cloud: `points` of its surface samples, as in training (without the noise).
-    learning::TrainingObject object;
-    object.name = target.model->name();
-    Random surface_random(split_seed(args->seed, fnv1a(object.name)));
-    object.surface = target.model->sample_surface(loaded.info.data.object_samples, surface_random);
-    learning::TrainingDataOptions data = loaded.info.data;
-    data.object_noise = 0.0;
-    data.validate_fraction = 0.0;
-    // Each grasp's robot input: a uniformly random base orientation, then the training's initial pose
-    // around it (joints near their lower limits).
-    std::vector<learning::TrainingExample> examples;
-    Random random(split_seed(args->seed, 0x9e0000ULL));
-    for (int i = 0; i < args->n; ++i) {
-      Eigen::VectorXd q = hand.independent_from_full(hand.canonical_full_configuration());
-      const Eigen::Quaterniond orientation(
-          Eigen::AngleAxisd(2 * M_PI * random.uniform(), random.unit_vector()));
-      q.head<3>() = 0.2 * (orientation * Eigen::Vector3d::UnitZ());
-      q.segment<3>(3) = orientation.toRotationMatrix().eulerAngles(0, 1, 2);
-      examples.push_back({0, hand.full_from_independent(q)});
-    }
-    const learning::DroTrainingSet set(hand, {object}, examples, data);
-    std::vector<int> all(examples.size());
-    for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+    Random surface_random(split_seed(args->seed, fnv1a(target.model->name())));
+    const SurfaceSamples surface =
+        target.model->sample_surface(loaded.info.data.object_samples, surface_random);
+    const learning::PredictedMatrices predicted =
+        learning::predict_matrices(loaded, hand, surface, args->n, args->seed);
     std::vector<dro::RefineInput> inputs;
-    {
-      torch::NoGradGuard no_grad;
-      learning::DroNet model = loaded.model;
-      for (size_t first = 0; first < all.size(); first += 8) {  // batches of 8: bounded memory
-        const std::vector<int> part(all.begin() + static_cast<long>(first),
-                                    all.begin() + static_cast<long>(std::min(all.size(), first + 8)));
-        const learning::TrainingBatch batch = set.batch(part, args->seed);
-        for (size_t b = 0; b < part.size(); ++b) {
-          const learning::DroNetOutput output =
-              model->forward(batch.robot.slice(0, b, b + 1), batch.object.slice(0, b, b + 1), {},
-                             split_seed(args->seed, first + b));
-          const torch::Tensor cloud = batch.object[b].to(torch::kFloat64).contiguous();
-          Points3 object_W(cloud.size(0), 3);
-          std::copy(cloud.data_ptr<double>(), cloud.data_ptr<double>() + cloud.numel(), object_W.data());
-          inputs.push_back(dro::RefineInput::matrix(learning::to_eigen_matrix(output.matrix[0]), object_W));
-        }
-      }
-    }
+    for (size_t i = 0; i < predicted.distances.size(); ++i)
+      inputs.push_back(dro::RefineInput::matrix(predicted.distances[i], predicted.object_W[i]));
     const double network_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const dro::RefineResult result = dro::refine_batch(hand, target.view(), inputs, options);
@@ -322,19 +290,5 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   dexsynth::cli::add_train(app);
   dexsynth::cli::add_predict(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& error) {
-    return app.exit(error) == 0 ? 0 : 2;
-  } catch (const dexsynth::cli::UsageError& error) {
-    std::cerr << "dexsynth: error: " << error.what() << "\n";
-    return 2;
-  } catch (const dexsynth::InputError& error) {
-    std::cerr << "dexsynth: error: " << error.what() << "\n";
-    return 1;
-  } catch (const std::exception& error) {
-    std::cerr << "dexsynth: error: " << error.what() << "\n";
-    return 1;
-  }
-  return 0;
+  return dexsynth::cli::run_cli(app, argc, argv);
 }

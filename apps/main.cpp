@@ -1,15 +1,9 @@
 // The dexsynth command line: one subcommand per job, `--help` on each.
 
-#include <cstdlib>
-#include <iostream>
-#include <system_error>
-
 #include <CLI/CLI.hpp>
 
-#include "cli_parsing.h"
 #include "commands.h"
-#include "dexsynth/core/error.h"
-#include "dexsynth/io/grasp_file.h"
+#include "run_cli.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"dexsynth: physically stable grasp synthesis for multi-fingered hands"};
@@ -21,31 +15,5 @@ int main(int argc, char** argv) {
   dexsynth::cli::add_sim_commands(app);
   dexsynth::cli::add_dataset_commands(app);
   dexsynth::cli::add_dro_commands(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& error) {
-    // --help and --version end here with status 0; a malformed command line with 2 (CLI11's own codes,
-    // 104 to 114, say nothing a caller can rely on).
-    return app.exit(error) == 0 ? 0 : 2;
-  } catch (const dexsynth::cli::UsageError& error) {
-    std::cerr << "dexsynth: error: " << error.what() << "\n";
-    return 2;
-  } catch (const dexsynth::InputError& error) {
-    std::cerr << "dexsynth: error: " << error.what() << "\n";
-    return 1;
-  } catch (const std::system_error& error) {
-    // The system refused (a full disk, an I/O error): the run failed, the program did not.
-    std::cerr << "dexsynth: error: " << error.what() << "\n";
-    if (dexsynth::hdf5_close_failed()) {
-      // HDF5's exit handler would crash on the file that failed to close (see hdf5_close_failed).
-      std::cout.flush();
-      std::cerr.flush();
-      std::_Exit(1);
-    }
-    return 1;
-  } catch (const std::exception& error) {
-    std::cerr << "dexsynth: internal error: " << error.what() << "\n";
-    return 1;
-  }
-  return 0;
+  return dexsynth::cli::run_cli(app, argc, argv);
 }

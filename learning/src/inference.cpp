@@ -1,0 +1,56 @@
+#include "dexsynth/learning/inference.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Geometry>
+
+#include "dexsynth/core/error.h"
+#include "dexsynth/core/hash.h"
+
+namespace dexsynth::learning {
+
+PredictedMatrices predict_matrices(const LoadedModel& model, const HandModel& hand,
+                                   const SurfaceSamples& surface, int count, std::uint64_t seed) {
+  require_input(count > 0, "predict: the number of grasps must be > 0");
+  TrainingDataOptions data = model.info.data;
+  data.object_noise = 0.0;
+  data.validate_fraction = 0.0;
+  TrainingObject object{"predicted", false, surface};
+  std::vector<TrainingExample> examples;
+  Random random(split_seed(seed, 0x9e0000ULL));
+  for (int i = 0; i < count; ++i) {
+    Eigen::VectorXd q = hand.independent_from_full(hand.canonical_full_configuration());
+    const Eigen::Quaterniond orientation(
+        Eigen::AngleAxisd(2 * std::numbers::pi * random.uniform(), random.unit_vector()));
+    // Only the orientation reaches the network (the robot cloud is centred); the position sets the
+    // approach the initial turn is orthogonal to.
+    q.head<3>() = 0.2 * (orientation * Eigen::Vector3d::UnitZ());
+    q.segment<3>(3) = orientation.toRotationMatrix().eulerAngles(0, 1, 2);
+    examples.push_back({0, hand.full_from_independent(q)});
+  }
+  const DroTrainingSet set(hand, {object}, examples, data);
+  torch::NoGradGuard no_grad;
+  DroNet network = model.model;
+  network->eval();
+  PredictedMatrices predicted;
+  for (int first = 0; first < count; first += 8) {  // batches of 8 inputs: bounded memory
+    std::vector<int> part;
+    for (int i = first; i < std::min(count, first + 8); ++i) part.push_back(i);
+    const TrainingBatch batch = set.batch(part, seed);
+    for (size_t b = 0; b < part.size(); ++b) {
+      const DroNetOutput output =
+          network->forward(batch.robot.slice(0, b, b + 1), batch.object.slice(0, b, b + 1), {},
+                           split_seed(seed, static_cast<std::uint64_t>(part[b])));
+      const torch::Tensor cloud = batch.object[b].to(torch::kFloat64).contiguous();
+      Points3 object_W(cloud.size(0), 3);
+      std::copy(cloud.data_ptr<double>(), cloud.data_ptr<double>() + cloud.numel(), object_W.data());
+      predicted.distances.push_back(to_eigen_matrix(output.matrix[0]));
+      predicted.object_W.push_back(std::move(object_W));
+    }
+  }
+  return predicted;
+}
+
+}  // namespace dexsynth::learning
