@@ -17,6 +17,7 @@
 #include "dexsynth/geometry/shape.h"
 #include "dexsynth/io/hdf5_table.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
+#include "dexsynth/learning/inference.h"
 #include "dexsynth/learning/training.h"
 #include "test_support.h"
 
@@ -331,6 +332,37 @@ TEST(Training, AResumedRunEqualsOneThatNeverStopped) {
   EXPECT_THROW(load_model(file), InputError);
   std::filesystem::remove(file);
   EXPECT_THROW(load_model(file), InputError);
+}
+
+TEST(Inference, PredictsOneMatrixPerGraspOnTheObjectsOwnSamplesIndependentlyOfTheCount) {
+  const HandModel hand = demo_hand();
+  LoadedModel model;
+  model.info.config = tiny_config();
+  model.info.data = small_data();
+  torch::manual_seed(3);
+  model.model = DroNet(model.info.config);
+  Random random(5);
+  const SurfaceSamples surface = sample_surface(Shape::sphere(0.04), model.info.data.object_samples, random);
+  const PredictedMatrices three = predict_matrices(model, hand, surface, 3, 9);
+  const PredictedMatrices ten = predict_matrices(model, hand, surface, 10, 9);  // two batches of inputs
+  ASSERT_EQ(three.distances.size(), 3u);
+  ASSERT_EQ(ten.distances.size(), 10u);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(three.distances[i], ten.distances[i]) << "grasp " << i;
+    EXPECT_EQ(three.object_W[i], ten.object_W[i]);
+  }
+  for (size_t i = 0; i < ten.distances.size(); ++i) {
+    EXPECT_EQ(ten.distances[i].rows(), kPoints);
+    EXPECT_EQ(ten.distances[i].cols(), kPoints);
+    EXPECT_TRUE((ten.distances[i].array() > 0).all());  // softplus
+    // Without noise, every object point is one of the object's own samples.
+    for (Eigen::Index j = 0; j < ten.object_W[i].rows(); ++j)
+      EXPECT_LT((surface.points.rowwise() - ten.object_W[i].row(j)).rowwise().norm().minCoeff(), 1e-7);
+  }
+  // Another seed, other robot inputs and latents: other matrices.
+  const PredictedMatrices other = predict_matrices(model, hand, surface, 1, 10);
+  EXPECT_GT((other.distances[0] - three.distances[0]).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_THROW(predict_matrices(model, hand, surface, 0, 9), InputError);
 }
 
 }  // namespace
