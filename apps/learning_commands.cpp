@@ -240,7 +240,9 @@ void add_predict(CLI::App& app) {
         [&] { return make_synthesis_options(args->synthesis, dro::refinement_synthesis_defaults()); });
     options.synthesis.seed = args->seed;
     if (args->recovery_only) options.synthesis.solver = RefinementSolver::kExploreOnly;
-    torch::set_num_threads(std::max(1, options.synthesis.threads > 0 ? options.synthesis.threads : 2));
+    // One grasp's forward pass is too small to share: two libtorch threads made it 1.8 times slower
+    // (docs/BENCHMARKS.md, dro_net_bench). --threads goes to the refinement.
+    torch::set_num_threads(1);
     const learning::LoadedModel loaded = learning::load_model(args->model);
     const int points = static_cast<int>(loaded.info.config.points);
     const HandModel hand = hand_for_points(args->hand, points);

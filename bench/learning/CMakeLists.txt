@@ -1,0 +1,2 @@
+add_executable(dro_net_bench dro_net_bench.cpp)
+target_link_libraries(dro_net_bench PRIVATE dexsynth_bench_support dexsynth::learning)
