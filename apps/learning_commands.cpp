@@ -135,7 +135,7 @@ void add_train(CLI::App& app) {
     options.learning_rate = args->learning_rate;
     options.seed = args->seed;
     options.validation_grasps = args->validation;
-    torch::set_num_threads(args->threads);
+    learning::set_compute_threads(args->threads);
 
     const std::filesystem::path out(args->out), model_file = out / "model.pt";
     const std::filesystem::path checkpoint_file = out / "checkpoint.pt";
@@ -240,9 +240,9 @@ void add_predict(CLI::App& app) {
         [&] { return make_synthesis_options(args->synthesis, dro::refinement_synthesis_defaults()); });
     options.synthesis.seed = args->seed;
     if (args->recovery_only) options.synthesis.solver = RefinementSolver::kExploreOnly;
-    // One grasp's forward pass is too small to share: two libtorch threads made it 1.8 times slower
-    // (docs/BENCHMARKS.md, dro_net_bench). --threads goes to the refinement.
-    torch::set_num_threads(1);
+    // One grasp's forward pass is too small to share (docs/BENCHMARKS.md, dro_net_bench); --threads goes
+    // to the refinement.
+    learning::set_compute_threads(1);
     const learning::LoadedModel loaded = learning::load_model(args->model);
     const int points = static_cast<int>(loaded.info.config.points);
     const HandModel hand = hand_for_points(args->hand, points);

@@ -2,7 +2,8 @@
 // small configuration (batch 8, every loss; and with the L1 loss alone, to price the recovery losses),
 // the batch's data alone, a prior-latent forward pass of one grasp, and predict_matrices of 8 grasps. The
 // LEAP right hand (256-point cloud) on the ContactDB apple's surface samples, grasps at random base
-// poses. Arguments: libtorch threads.
+// poses. Arguments: libtorch threads, OpenBLAS threads (2 is OpenBLAS's default here, one per core: the
+// baseline).
 
 #include <benchmark/benchmark.h>
 
@@ -55,7 +56,7 @@ const NetScene& net_scene() {
 }
 
 void train_step(benchmark::State& state, const LossWeights& weights) {
-  torch::set_num_threads(static_cast<int>(state.range(0)));
+  set_compute_threads(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   TrainOptions options;
   options.weights = weights;
   DroTrainer trainer(*net_scene().data, DroNetConfig::small(), options);
@@ -66,10 +67,16 @@ void train_step(benchmark::State& state, const LossWeights& weights) {
 }
 
 void BM_TrainStep(benchmark::State& state) { train_step(state, LossWeights{}); }
-BENCHMARK(BM_TrainStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TrainStep)
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({1, 2})
+    ->Args({2, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_TrainStepL1Only(benchmark::State& state) { train_step(state, LossWeights{1.0, 0.0, 0.0, 0.0}); }
-BENCHMARK(BM_TrainStepL1Only)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TrainStepL1Only)->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_BatchData(benchmark::State& state) {
   const DroTrainingSet& data = *net_scene().data;
@@ -79,7 +86,7 @@ void BM_BatchData(benchmark::State& state) {
 BENCHMARK(BM_BatchData)->Unit(benchmark::kMillisecond);
 
 void BM_PriorForward(benchmark::State& state) {
-  torch::set_num_threads(static_cast<int>(state.range(0)));
+  set_compute_threads(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   torch::manual_seed(0);
   DroNet model(DroNetConfig::small());
   model->eval();
@@ -88,10 +95,16 @@ void BM_PriorForward(benchmark::State& state) {
   uint64_t seed = 0;
   for (auto _ : state) benchmark::DoNotOptimize(model->forward(batch.robot, batch.object, {}, ++seed));
 }
-BENCHMARK(BM_PriorForward)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PriorForward)
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({1, 2})
+    ->Args({2, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_PredictMatrices8(benchmark::State& state) {
-  torch::set_num_threads(static_cast<int>(state.range(0)));
+  set_compute_threads(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   LoadedModel model;
   model.info.config = DroNetConfig::small();
   torch::manual_seed(0);
@@ -102,7 +115,7 @@ void BM_PredictMatrices8(benchmark::State& state) {
   state.counters["grasps/s"] =
       benchmark::Counter(static_cast<double>(state.iterations() * 8), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_PredictMatrices8)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PredictMatrices8)->Args({1, 1})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace dexsynth::bench

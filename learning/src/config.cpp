@@ -1,3 +1,6 @@
+#include <dlfcn.h>
+
+#include <algorithm>
 #include <string>
 
 #include "dexsynth/core/error.h"
@@ -66,6 +69,18 @@ Eigen::MatrixXd to_eigen_matrix(const torch::Tensor& matrix) {
   const Eigen::Index rows = host.size(0), cols = host.size(1);
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   return Eigen::Map<const RowMajor>(host.data_ptr<double>(), rows, cols);
+}
+
+bool set_compute_threads(int threads, int blas_threads) {
+  torch::set_num_threads(std::max(1, threads));
+  // Looked up rather than linked: Debian's libtorch reaches OpenBLAS through the libblas.so.3
+  // alternative, which may be another BLAS.
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+    set(std::max(1, blas_threads));
+    return true;
+  }
+  return false;
 }
 
 }  // namespace dexsynth::learning

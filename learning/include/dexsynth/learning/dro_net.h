@@ -48,6 +48,12 @@ struct DroNetConfig {
 /// Sum of numel() over module.parameters() (every trainable tensor, submodules included).
 int64_t parameter_count(const torch::nn::Module& module);
 
+/// libtorch's intra-op threads = `threads`, and the BLAS under it (OpenBLAS, found at run time) on
+/// `blas_threads`: each BLAS call here is small, and OpenBLAS's own threads (one per core by default),
+/// spinning beside libtorch's, made a training step and a forward pass slower (docs/BENCHMARKS.md).
+/// Returns whether a BLAS thread control was found.
+bool set_compute_threads(int threads, int blas_threads = 1);
+
 // ---------------------------------------------------------------------------------------------------
 // Static-graph DGCNN
 
