@@ -341,7 +341,8 @@ void add_learning_commands(CLI::App* dro_command) {
                     "`dro " + subcommand + "` needs dexsynth-learn beside " + self.string() +
                         ", which a build with libtorch makes (apt install libtorch-dev libopenblas-dev, then "
                         "cmake -DDEXSYNTH_WITH_TORCH=ON; docs/LEARNING.md)");
-      std::vector<std::string> arguments{program.string(), subcommand};
+      // argv[0] is what the user typed, so that its usage lines read `dexsynth dro train ...`.
+      std::vector<std::string> arguments{"dexsynth dro", subcommand};
       for (const std::string& argument : command->remaining()) arguments.push_back(argument);
       std::vector<char*> argv;
       for (std::string& argument : arguments) argv.push_back(argument.data());
