@@ -55,6 +55,13 @@ const NetScene& net_scene() {
   return *scene;
 }
 
+// libtorch / OpenBLAS threads: 1 or 2 each; wall times (the threads are the question).
+void every_thread_split(benchmark::internal::Benchmark* benchmark) {
+  for (const int blas : {1, 2})
+    for (const int torch_threads : {1, 2}) benchmark->Args({torch_threads, blas});
+  benchmark->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+
 void train_step(benchmark::State& state, const LossWeights& weights) {
   set_compute_threads(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   TrainOptions options;
@@ -67,13 +74,7 @@ void train_step(benchmark::State& state, const LossWeights& weights) {
 }
 
 void BM_TrainStep(benchmark::State& state) { train_step(state, LossWeights{}); }
-BENCHMARK(BM_TrainStep)
-    ->Args({1, 1})
-    ->Args({2, 1})
-    ->Args({1, 2})
-    ->Args({2, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_TrainStep)->Apply(every_thread_split);
 
 void BM_TrainStepL1Only(benchmark::State& state) { train_step(state, LossWeights{1.0, 0.0, 0.0, 0.0}); }
 BENCHMARK(BM_TrainStepL1Only)->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -95,13 +96,7 @@ void BM_PriorForward(benchmark::State& state) {
   uint64_t seed = 0;
   for (auto _ : state) benchmark::DoNotOptimize(model->forward(batch.robot, batch.object, {}, ++seed));
 }
-BENCHMARK(BM_PriorForward)
-    ->Args({1, 1})
-    ->Args({2, 1})
-    ->Args({1, 2})
-    ->Args({2, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_PriorForward)->Apply(every_thread_split);
 
 void BM_PredictMatrices8(benchmark::State& state) {
   set_compute_threads(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
