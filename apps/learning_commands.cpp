@@ -77,19 +77,18 @@ void add_train(CLI::App& app) {
       "train",
       "Train the D(R,O) network on a grasp dataset (dataset build's grasps.h5 or a filtered file): the "
       "paper's losses (L1 on D, KL, SE(3), penetration depth), Adam; every --checkpoint-every steps and at "
-      "the "
-      "end OUT/checkpoint.pt (for --resume, which continues a run exactly) and OUT/model.pt (weights only, "
-      "for "
-      "`dro predict`) are written atomically, OUT/train_log.csv and OUT/validation.csv (unseen objects) as "
-      "it "
-      "goes");
+      "the end OUT/checkpoint.pt (for --resume, which continues a run exactly) and OUT/model.pt (weights "
+      "only, for `dro predict`) are written atomically, OUT/train_log.csv and OUT/validation.csv (unseen "
+      "objects) as it goes");
   command->add_option("--dataset", args->dataset, "Grasp dataset (HDF5, with its object table)")
       ->required()
       ->check(existing_file());
   command->add_option("--hand", args->hand, "Hand URDF the dataset's grasps are of")
       ->required()
       ->check(existing_file());
-  command->add_option("--out", args->out, "Output folder (model.pt, train_log.csv, validation.csv)")
+  command
+      ->add_option("--out", args->out,
+                   "Output folder (checkpoint.pt, model.pt, train_log.csv, validation.csv, split.json)")
       ->required();
   command->add_option("--config", args->config, "Network size: small (2 CPU cores) or paper")
       ->capture_default_str();

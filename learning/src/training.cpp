@@ -175,9 +175,9 @@ std::map<std::string, std::string> read_fields(torch::serialize::InputArchive& a
   return fields;
 }
 
+// `text` (field `name`'s value, or one item of it) as a number of type T.
 template <typename T>
-T parse(const std::map<std::string, std::string>& fields, const std::string& name, const std::string& where) {
-  const std::string& text = fields.at(name);
+T parse_number(const std::string& text, const std::string& name, const std::string& where) {
   std::istringstream in(text);
   T value{};
   in >> value;
@@ -186,14 +186,17 @@ T parse(const std::map<std::string, std::string>& fields, const std::string& nam
   return value;
 }
 
+template <typename T>
+T parse(const std::map<std::string, std::string>& fields, const std::string& name, const std::string& where) {
+  return parse_number<T>(fields.at(name), name, where);
+}
+
 std::vector<int64_t> parse_list(const std::map<std::string, std::string>& fields, const std::string& name,
                                 const std::string& where) {
   std::vector<int64_t> values;
   std::stringstream in(fields.at(name));
-  for (std::string item; std::getline(in, item, ',');) {
-    std::map<std::string, std::string> one{{name, item}};
-    values.push_back(parse<int64_t>(one, name, where));
-  }
+  for (std::string item; std::getline(in, item, ',');)
+    values.push_back(parse_number<int64_t>(item, name, where));
   return values;
 }
 
