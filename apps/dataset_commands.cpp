@@ -17,6 +17,7 @@
 #include "dexsynth/dataset/dro_export.h"
 #include "dexsynth/dataset/filter.h"
 #include "dexsynth/dataset/stats.h"
+#include "network_init.h"
 #include "sim_cli.h"
 #include "synthesis_cli.h"
 
@@ -59,7 +60,7 @@ fs::path find_script(const std::string& name) {
 /// `dataset build`: chunked, resumable, sharded synthesis into OUT/grasps.h5.
 void add_build_command(CLI::App* dataset) {
   struct BuildArgs {
-    std::string hand, out, shard;
+    std::string hand, out, shard, init = "random";
     std::vector<std::string> objects;
     int grasps_per_object = 1000, chunk_size = 100;
     std::uint64_t seed = 0;
@@ -89,6 +90,7 @@ void add_build_command(CLI::App* dataset) {
       ->capture_default_str();
   build->add_option("--shard", b->shard,
                     "Do only shard i of N (i/N, 0-based) of the chunks; the last shard to finish merges");
+  add_init_option(build, b->init);
   add_synthesis_options(build, b->synthesis);
   build->add_flag("--quiet", b->quiet, "No progress line (shown on a terminal only, anyway)");
   build->add_flag("--progress", b->progress, "Progress line even when stderr is not a terminal");
@@ -99,6 +101,12 @@ void add_build_command(CLI::App* dataset) {
     require_usage(!fs::exists(b->out) || fs::is_directory(b->out),
                   "--out '" + b->out + "': exists and is not a folder");
     BuildOptions options;
+    options.init_file = init_model_file(b->init);
+    if (!options.init_file.empty()) {
+      // dexsynth hands the command over to dexsynth-learn here, before MPI starts or anything is read.
+      options.starts = network_starts(options.init_file, b->hand);
+      options.init = "dro";
+    }
     options.hand_urdf = b->hand;
     options.objects = resolve_objects(b->objects);
     options.grasps_per_object = b->grasps_per_object;

@@ -3,14 +3,10 @@
 // noise; rough starts from grasps). docs/DRO.md, docs/FORMAT.md.
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <system_error>
-
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
@@ -25,6 +21,7 @@
 #include "dexsynth/io/hdf5_table.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
 #include "dexsynth/kinematics/hand_model.h"
+#include "run_cli.h"
 #include "synthesis_cli.h"
 
 namespace dexsynth::cli {
@@ -334,22 +331,10 @@ void add_learning_commands(CLI::App* dro_command) {
     command->set_help_flag();
     const std::string subcommand = name;
     command->callback([command, subcommand] {
-      std::error_code failed;
-      const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", failed);
-      const std::filesystem::path program = self.parent_path() / "dexsynth-learn";
-      require_input(!failed && std::filesystem::exists(program),
-                    "`dro " + subcommand + "` needs dexsynth-learn beside " + self.string() +
-                        ", which a build with libtorch makes (apt install libtorch-dev libopenblas-dev, then "
-                        "cmake -DDEXSYNTH_WITH_TORCH=ON; docs/LEARNING.md)");
       // argv[0] is what the user typed, so that its usage lines read `dexsynth dro train ...`.
       std::vector<std::string> arguments{"dexsynth dro", subcommand};
       for (const std::string& argument : command->remaining()) arguments.push_back(argument);
-      std::vector<char*> argv;
-      for (std::string& argument : arguments) argv.push_back(argument.data());
-      argv.push_back(nullptr);
-      std::cout.flush();
-      ::execv(program.c_str(), argv.data());
-      throw std::system_error(errno, std::generic_category(), "cannot run " + program.string());
+      run_learning_program(std::move(arguments), "`dro " + subcommand + "`");
     });
   }
 }

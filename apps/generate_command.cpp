@@ -1,6 +1,7 @@
 // `dexsynth generate`: grasp synthesis for one hand and one object, written as an HDF5 grasp file.
 
 #include <algorithm>
+#include <chrono>
 #include <iomanip>
 #include <iostream>
 
@@ -12,13 +13,14 @@
 #include "dexsynth/dataset/synthesis_table.h"
 #include "dexsynth/io/hdf5_table.h"
 #include "dexsynth/kinematics/hand_model.h"
+#include "network_init.h"
 #include "synthesis_cli.h"
 
 namespace dexsynth::cli {
 
 void add_generate_command(CLI::App& app) {
   struct Args {
-    std::string hand, object, out;
+    std::string hand, object, out, init = "random";
     int num_grasps = 16;
     std::uint64_t seed = 0;
     bool quiet = false;
@@ -40,6 +42,7 @@ void add_generate_command(CLI::App& app) {
   command->add_option("--seed", args->seed, "Seed of every random choice")->capture_default_str();
   command->add_option("--out", args->out, "Output HDF5 file (written when the run ends, atomically)")
       ->required();
+  add_init_option(command, args->init);
   add_synthesis_options(command, args->synthesis);
   command->add_flag("--quiet", args->quiet, "No progress line (it is shown only on a terminal anyway)");
   command->callback([args] {
@@ -47,6 +50,9 @@ void add_generate_command(CLI::App& app) {
                   "-n/--num-grasps: " + std::to_string(args->num_grasps) + " must be >= 1");
     SynthesisOptions options = make_synthesis_options(args->synthesis);
     require_writable_output(args->out, "--out");
+    const std::string model = init_model_file(args->init);
+    // dexsynth hands the command over to dexsynth-learn here, before it has read anything.
+    const ChunkStarts starts = model.empty() ? ChunkStarts{} : network_starts(model, args->hand);
     const HandModel hand = HandModel::from_urdf(args->hand);
     options.num_grasps = args->num_grasps;
     options.seed = args->seed;
@@ -54,6 +60,12 @@ void add_generate_command(CLI::App& app) {
     const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
                                                          {}, args->synthesis.solid_with_pieces());
 
+    double network_seconds = 0.0;
+    if (starts) {
+      const auto start = std::chrono::steady_clock::now();
+      options.initial_q_full = starts(*target.model, args->seed, 0, args->num_grasps);
+      network_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
     ProgressLine progress("generate", "grasps", show_progress(args->quiet, false));
     const SynthesisResult result =
         synthesize(hand, target.view(), options, [&](int done, int total) { progress.update(done, total); });
@@ -66,6 +78,7 @@ void add_generate_command(CLI::App& app) {
     run["object"] = args->object;
     run["num_grasps"] = args->num_grasps;
     run["seed"] = args->seed;
+    run["init"] = args->init;
     run["distance"] = to_string(target.field->mode());
     run["solid"] = args->synthesis.solid;
     run["version"] = DEXSYNTH_VERSION;
@@ -85,6 +98,7 @@ void add_generate_command(CLI::App& app) {
     std::cout << "generate: " << n << " grasps of " << hand.name() << " on " << target.model->name() << " in "
               << std::fixed << std::setprecision(2) << result.seconds << " s ("
               << n / std::max(result.seconds, 1e-9) << " grasps/s)";
+    if (starts) std::cout << " after " << network_seconds << " s in the network and its recovery";
     if (n > 0)
       std::cout << "; median max contact distance " << 1000 * distance[n / 2]
                 << " mm, median max penetration " << 1000 * penetration[n / 2] << " mm";

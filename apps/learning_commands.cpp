@@ -17,8 +17,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_parsing.h"
+#include "commands.h"
 #include "dexsynth/core/error.h"
-#include "dexsynth/core/hash.h"
 #include "dexsynth/dataset/synthesis_table.h"
 #include "dexsynth/dro/refine.h"
 #include "dexsynth/io/hdf5_table.h"
@@ -26,6 +26,7 @@
 #include "dexsynth/learning/inference.h"
 #include "dexsynth/learning/training.h"
 #include "dexsynth/solver/options_json.h"
+#include "network_init.h"
 #include "run_cli.h"
 #include "synthesis_cli.h"
 
@@ -38,12 +39,6 @@ DroNetConfig parse_config(const std::string& name) {
   if (name == "small") return DroNetConfig::small();
   if (name == "paper") return DroNetConfig::paper();
   throw UsageError("--config: '" + name + "' is neither 'small' nor 'paper'");
-}
-
-HandModel hand_for_points(const std::string& urdf, int points) {
-  HandModelOptions options;
-  options.point_cloud_size = points;  // the network's cloud size
-  return HandModel::from_urdf(urdf, options);
 }
 
 // Keeps the first line (the header) and the rows of steps <= `step` of a CSV log: a resumed run's log then
@@ -142,7 +137,7 @@ void add_train(CLI::App& app) {
     require_usage(args->resume || !std::filesystem::exists(checkpoint_file),
                   "--out '" + args->out + "' holds a checkpoint.pt already: add --resume to continue it");
     std::filesystem::create_directories(out);
-    const HandModel hand = hand_for_points(args->hand, data_options.points);
+    const HandModel hand = learning::hand_at_cloud_size(args->hand, data_options.points);
     const learning::DroTrainingSet data = learning::DroTrainingSet::load(args->dataset, hand, data_options);
     learning::DroTrainer trainer(data, config, options);
     // The object split in the D(R,O) code's form (split_train_validate_objects.json): the same as
@@ -244,16 +239,14 @@ void add_predict(CLI::App& app) {
     learning::set_compute_threads(1);
     const learning::LoadedModel loaded = learning::load_model(args->model);
     const int points = static_cast<int>(loaded.info.config.points);
-    const HandModel hand = hand_for_points(args->hand, points);
+    const HandModel hand = learning::hand_at_cloud_size(args->hand, points);
     require_input(hand.name() == loaded.info.hand_name,
                   "--model '" + args->model + "' was trained on hand '" + loaded.info.hand_name +
                       "', --hand is '" + hand.name() + "'");
     const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
                                                          {}, args->synthesis.solid_with_pieces());
     const auto start = std::chrono::steady_clock::now();
-    Random surface_random(split_seed(args->seed, fnv1a(target.model->name())));
-    const SurfaceSamples surface =
-        target.model->sample_surface(loaded.info.data.object_samples, surface_random);
+    const SurfaceSamples surface = learning::network_surface_samples(loaded, *target.model, args->seed);
     const learning::PredictedMatrices predicted =
         learning::predict_matrices(loaded, hand, surface, args->n, args->seed);
     std::vector<dro::RefineInput> inputs;
@@ -286,10 +279,22 @@ void add_predict(CLI::App& app) {
 }  // namespace dexsynth::cli
 
 int main(int argc, char** argv) {
-  CLI::App app{"dexsynth-learn: the learned D(R,O) network (run as `dexsynth dro train|predict`)"};
+  CLI::App app{
+      "dexsynth-learn: the learned D(R,O) network (run as `dexsynth dro train|predict`, and as `dexsynth "
+      "generate|dataset build` with --init dro:MODEL)"};
   app.set_version_flag("--version", std::string("dexsynth ") + DEXSYNTH_VERSION);
   app.require_subcommand(1);
+  dexsynth::cli::set_network_starts_factory([](const std::string& model, const std::string& hand_urdf) {
+    // One grasp's forward pass is too small to share (docs/BENCHMARKS.md, dro_net_bench); --threads goes
+    // to the synthesis.
+    dexsynth::learning::set_compute_threads(1);
+    auto starts = std::make_shared<const dexsynth::learning::NetworkStarts>(model, hand_urdf);
+    return [starts](const dexsynth::ObjectModel& object, std::uint64_t seed, std::uint64_t first_index,
+                    int count) { return (*starts)(object, seed, first_index, count); };
+  });
   dexsynth::cli::add_train(app);
   dexsynth::cli::add_predict(app);
+  dexsynth::cli::add_generate_command(app);
+  dexsynth::cli::add_dataset_commands(app);
   return dexsynth::cli::run_cli(app, argc, argv);
 }

@@ -6,6 +6,8 @@ same hand, seed and -n:
   (a) network -> recovery only     `dexsynth dro predict --recovery-only`
   (b) network -> recovery -> refinement   `dexsynth dro predict`
   (c) random initialiser + annealing explorer + refinement   `dexsynth generate`
+  (d) network -> recovery as the starts of (c)   `dexsynth generate --init dro:MODEL`
+  (e) as (d) with a quarter of the explorer's steps   `... --explore-steps 50`
 each on one thread, then `dexsynth validate` under `paper` and `strict`. Prints a markdown table: grasps,
 CPU seconds of the synthesis commands (user + system, whole processes: libtorch's loading included), grasps
 per CPU-second, paper and strict success, holding grasps per CPU-second, diversity (mean per-dimension std
@@ -61,6 +63,8 @@ def main():
         "(a) network -> recovery": ["dro", "predict", "--model", args.model, "--recovery-only"],
         "(b) network -> recovery -> refinement": ["dro", "predict", "--model", args.model],
         "(c) generate (random init + explorer)": ["generate"],
+        "(d) generate --init dro (network starts + explorer)": ["generate", "--init", "dro:" + args.model],
+        "(e) as (d), --explore-steps 50": ["generate", "--init", "dro:" + args.model, "--explore-steps", "50"],
     }
     figures = {m: {"grasps": 0, "cpu": 0.0, "paper": 0, "strict": 0, "diversity": []} for m in methods}
     for name in unseen:

@@ -46,17 +46,24 @@ nlohmann::json settings_json(const BuildOptions& options) {
   nlohmann::json objects = nlohmann::json::array();
   for (const ObjectSource& object : options.objects)
     objects.push_back({{"name", object.name}, {"source", object.source}});
-  return {{"format", "dexsynth-dataset-run 2"},
-          {"hand_urdf", fs::absolute(options.hand_urdf).lexically_normal().string()},
-          {"hand_content_hash", run_folder::file_hash(options.hand_urdf)},
-          {"grasps_per_object", options.grasps_per_object},
-          {"chunk_size", options.chunk_size},
-          {"seed", options.seed},
-          {"distance", options.distance},
-          {"solid", options.solid_with_pieces ? "mesh+pieces" : "mesh"},
-          {"synthesis", nlohmann::json::parse(synthesis_options_json(options.synthesis))},
-          {"objects", objects},
-          {"version", DEXSYNTH_VERSION}};
+  nlohmann::json settings = {{"format", "dexsynth-dataset-run 2"},
+                             {"hand_urdf", fs::absolute(options.hand_urdf).lexically_normal().string()},
+                             {"hand_content_hash", run_folder::file_hash(options.hand_urdf)},
+                             {"grasps_per_object", options.grasps_per_object},
+                             {"chunk_size", options.chunk_size},
+                             {"seed", options.seed},
+                             {"distance", options.distance},
+                             {"solid", options.solid_with_pieces ? "mesh+pieces" : "mesh"},
+                             {"synthesis", nlohmann::json::parse(synthesis_options_json(options.synthesis))},
+                             {"objects", objects},
+                             {"version", DEXSYNTH_VERSION}};
+  // Only where set: a run folder of the random initialiser reads as before and still resumes.
+  if (options.starts) {
+    settings["init"] = {{"name", options.init}};
+    if (!options.init_file.empty())
+      settings["init"]["file_content_hash"] = run_folder::file_hash(options.init_file);
+  }
+  return settings;
 }
 
 void check_options(const BuildOptions& options) {
@@ -149,6 +156,9 @@ BuildReport build_dataset(const BuildOptions& options, const fs::path& directory
       const long done_before = grasps_done;
       SynthesisResult result;
       try {
+        if (options.starts)
+          synthesis.initial_q_full =
+              options.starts(*target->model, seed, synthesis.first_index, synthesis.num_grasps);
         result = synthesize(hand, target->view(), synthesis, [&](int done, int) {
           if (progress) progress(done_before + done, grasps_owned, object.name);
         });

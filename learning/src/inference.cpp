@@ -8,19 +8,22 @@
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
+#include "dexsynth/dro/refine.h"
 
 namespace dexsynth::learning {
 
 PredictedMatrices predict_matrices(const LoadedModel& model, const HandModel& hand,
-                                   const SurfaceSamples& surface, int count, std::uint64_t seed) {
+                                   const SurfaceSamples& surface, int count, std::uint64_t seed,
+                                   std::uint64_t first_index) {
   require_input(count > 0, "predict: the number of grasps must be > 0");
   TrainingDataOptions data = model.info.data;
   data.object_noise = 0.0;
   data.validate_fraction = 0.0;
   TrainingObject object{"predicted", false, surface};
   std::vector<TrainingExample> examples;
-  Random random(split_seed(seed, 0x9e0000ULL));
   for (int i = 0; i < count; ++i) {
+    const std::uint64_t grasp = first_index + static_cast<std::uint64_t>(i);
+    Random random(split_seed(split_seed(seed, 0x9e0000ULL), grasp));
     Eigen::VectorXd q = hand.independent_from_full(hand.canonical_full_configuration());
     const Eigen::Quaterniond orientation(
         Eigen::AngleAxisd(2 * std::numbers::pi * random.uniform(), random.unit_vector()));
@@ -38,11 +41,11 @@ PredictedMatrices predict_matrices(const LoadedModel& model, const HandModel& ha
   for (int first = 0; first < count; first += 8) {  // batches of 8 inputs: bounded memory
     std::vector<int> part;
     for (int i = first; i < std::min(count, first + 8); ++i) part.push_back(i);
-    const TrainingBatch batch = set.batch(part, seed);
+    const TrainingBatch batch = set.batch(part, seed, first_index);
     for (size_t b = 0; b < part.size(); ++b) {
       const DroNetOutput output =
           network->forward(batch.robot.slice(0, b, b + 1), batch.object.slice(0, b, b + 1), {},
-                           split_seed(seed, static_cast<std::uint64_t>(part[b])));
+                           split_seed(seed, first_index + static_cast<std::uint64_t>(part[b])));
       const torch::Tensor cloud = batch.object[b].to(torch::kFloat64).contiguous();
       Points3 object_W(cloud.size(0), 3);
       std::copy(cloud.data_ptr<double>(), cloud.data_ptr<double>() + cloud.numel(), object_W.data());
@@ -51,6 +54,40 @@ PredictedMatrices predict_matrices(const LoadedModel& model, const HandModel& ha
     }
   }
   return predicted;
+}
+
+SurfaceSamples network_surface_samples(const LoadedModel& model, const ObjectModel& object,
+                                       std::uint64_t seed) {
+  Random random(split_seed(seed, fnv1a(object.name())));
+  return object.sample_surface(model.info.data.object_samples, random);
+}
+
+HandModel hand_at_cloud_size(const std::filesystem::path& urdf, int points) {
+  HandModelOptions options;
+  options.point_cloud_size = points;
+  return HandModel::from_urdf(urdf, options);
+}
+
+NetworkStarts::NetworkStarts(const std::filesystem::path& model_file, const std::filesystem::path& hand_urdf)
+    : model_(load_model(model_file)),
+      hand_(hand_at_cloud_size(hand_urdf, static_cast<int>(model_.info.config.points))) {
+  require_input(hand_.name() == model_.info.hand_name,
+                "model '" + model_file.string() + "' was trained on hand '" + model_.info.hand_name +
+                    "', not on '" + hand_.name() + "' (" + hand_urdf.string() + ")");
+}
+
+std::vector<Eigen::VectorXd> NetworkStarts::operator()(const ObjectModel& object, std::uint64_t seed,
+                                                       std::uint64_t first_index, int count) const {
+  const PredictedMatrices predicted = predict_matrices(
+      model_, hand_, network_surface_samples(model_, object, seed), count, seed, first_index);
+  const dro::RefineOptions defaults;  // the multilateration and recovery that `refine` uses
+  std::vector<Eigen::VectorXd> starts;
+  for (size_t i = 0; i < predicted.distances.size(); ++i) {
+    const Points3 points_W =
+        dro::multilaterate(predicted.distances[i], predicted.object_W[i], defaults.multilateration);
+    starts.push_back(dro::recover_pose(hand_, points_W, {}, defaults.recovery, defaults.synthesis).q_full);
+  }
+  return starts;
 }
 
 }  // namespace dexsynth::learning

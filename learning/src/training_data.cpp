@@ -184,7 +184,8 @@ torch::Tensor to_tensor(const Points3& points) {
 }
 }  // namespace
 
-TrainingBatch DroTrainingSet::batch(const std::vector<int>& examples, std::uint64_t seed) const {
+TrainingBatch DroTrainingSet::batch(const std::vector<int>& examples, std::uint64_t seed,
+                                    std::uint64_t first_key) const {
   require_input(!examples.empty(), "training data: an empty batch");
   const int n = options_.points;
   const int links = static_cast<int>(link_groups_.links.size());
@@ -194,7 +195,7 @@ TrainingBatch DroTrainingSet::batch(const std::vector<int>& examples, std::uint6
     require_input(e >= 0 && e < static_cast<int>(examples_.size()),
                   "training data: example " + std::to_string(e) + " of " + std::to_string(examples_.size()));
     const TrainingExample& example = examples_[e];
-    Random random(split_seed(seed, static_cast<std::uint64_t>(e)));
+    Random random(split_seed(seed, first_key + static_cast<std::uint64_t>(e)));
     forward_kinematics(hand_, data, initial_configuration(example.q_full, random));
     robot.push_back(to_tensor(posed_point_cloud(hand_, data)));
     forward_kinematics(hand_, data, example.q_full);

@@ -334,7 +334,7 @@ TEST(Training, AResumedRunEqualsOneThatNeverStopped) {
   EXPECT_THROW(load_model(file), InputError);
 }
 
-TEST(Inference, PredictsOneMatrixPerGraspOnTheObjectsOwnSamplesIndependentlyOfTheCount) {
+TEST(Inference, PredictsOneMatrixPerGraspOnTheObjectsOwnSamplesIndependentlyOfTheCountAndChunks) {
   const HandModel hand = demo_hand();
   LoadedModel model;
   model.info.config = tiny_config();
@@ -358,6 +358,13 @@ TEST(Inference, PredictsOneMatrixPerGraspOnTheObjectsOwnSamplesIndependentlyOfTh
     // Without noise, every object point is one of the object's own samples.
     for (Eigen::Index j = 0; j < ten.object_W[i].rows(); ++j)
       EXPECT_LT((surface.points.rowwise() - ten.object_W[i].row(j)).rowwise().norm().minCoeff(), 1e-7);
+  }
+  // Grasps 4 to 9 as a chunk of their own: what the whole run predicted for them.
+  const PredictedMatrices chunk = predict_matrices(model, hand, surface, 6, 9, /*first_index=*/4);
+  ASSERT_EQ(chunk.distances.size(), 6u);
+  for (size_t i = 0; i < 6; ++i) {
+    EXPECT_EQ(chunk.distances[i], ten.distances[4 + i]) << "grasp " << 4 + i;
+    EXPECT_EQ(chunk.object_W[i], ten.object_W[4 + i]);
   }
   // Another seed, other robot inputs and latents: other matrices.
   const PredictedMatrices other = predict_matrices(model, hand, surface, 1, 10);

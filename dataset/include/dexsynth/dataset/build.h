@@ -14,11 +14,17 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "dexsynth/dataset/object_set.h"
 #include "dexsynth/dataset/shard.h"
+#include "dexsynth/geometry/object_model.h"
 #include "dexsynth/solver/synthesis.h"
 
 namespace dexsynth {
+
+using ChunkStarts = std::function<std::vector<Eigen::VectorXd>(const ObjectModel& object, std::uint64_t seed,
+                                                               std::uint64_t first_index, int count)>;
 
 struct BuildOptions {
   std::filesystem::path hand_urdf;
@@ -27,9 +33,17 @@ struct BuildOptions {
   int chunk_size = 100;  ///< grasps per chunk file (the unit of resumption and sharding)
   std::uint64_t seed = 0;
   std::string distance = "default";  ///< default|cached|exact|analytic (load_synthesis_target)
-  bool solid_with_pieces = false;     ///< grasps made against the mesh united with its convex pieces
+  bool solid_with_pieces = false;    ///< grasps made against the mesh united with its convex pieces
   /// Everything but num_grasps, seed and first_index, which each chunk sets; threads is per process.
   SynthesisOptions synthesis;
+  /// Instead of the random initialiser (when set): the starts of a chunk's grasps
+  /// (SynthesisOptions::initial_q_full) from the object, its seed, the chunk's first grasp and its size,
+  /// e.g. a trained network's (learning::NetworkStarts). They must depend on nothing else, so that the
+  /// bytes still do not depend on threads, shards or chunk order. run.json records `init` and the hash of
+  /// `init_file` (the model), so a run is not resumed with other starts.
+  ChunkStarts starts;
+  std::string init = "random";
+  std::filesystem::path init_file;
   Shard shard;
   bool merge = true;  ///< write grasps.h5 when this process finds every chunk present
 };

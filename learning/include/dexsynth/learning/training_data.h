@@ -109,9 +109,11 @@ class DroTrainingSet {
   const LinkPointGroups& link_groups() const { return link_groups_; }
 
   /// The batch of `examples` (indices into examples()): every random choice (initial pose, which samples,
-  /// noise, partial-view side) from split_seed(seed, example index), so a batch depends only on its
-  /// examples and the seed, not on which other examples it holds.
-  TrainingBatch batch(const std::vector<int>& examples, std::uint64_t seed) const;
+  /// noise, partial-view side) from split_seed(seed, first_key + example index), so a batch depends only
+  /// on its examples and the seed, not on which other examples it holds. `first_key` lets a set that holds
+  /// grasps [first_key, first_key + n) of a longer run draw what the whole run's set would.
+  TrainingBatch batch(const std::vector<int>& examples, std::uint64_t seed,
+                      std::uint64_t first_key = 0) const;
 
   /// The randomised initial configuration of a grasp (the network's robot input).
   Eigen::VectorXd initial_configuration(const Eigen::VectorXd& q_full, Random& random) const;
