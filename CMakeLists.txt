@@ -112,6 +112,8 @@ if(DEXSYNTH_FUZZ)
 endif()
 
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dexsynth/assets)
+# The trained D(R,O) model (docs/LEARNING.md, "The shipped model"): `dro predict --model`, `--init dro:`.
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dexsynth/models)
 install(EXPORT dexsynthTargets NAMESPACE dexsynth:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dexsynth)
 configure_package_config_file(cmake/dexsynthConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/dexsynthConfig.cmake

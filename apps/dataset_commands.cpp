@@ -104,7 +104,7 @@ void add_build_command(CLI::App* dataset) {
     options.init_file = init_model_file(b->init);
     if (!options.init_file.empty()) {
       // dexsynth hands the command over to dexsynth-learn here, before MPI starts or anything is read.
-      options.starts = network_starts(options.init_file, b->hand);
+      options.starts = network_starts(options.init_file, b->hand, b->synthesis.threads);
       options.init = "dro";
     }
     options.hand_urdf = b->hand;

@@ -52,7 +52,8 @@ void add_generate_command(CLI::App& app) {
     require_writable_output(args->out, "--out");
     const std::string model = init_model_file(args->init);
     // dexsynth hands the command over to dexsynth-learn here, before it has read anything.
-    const ChunkStarts starts = model.empty() ? ChunkStarts{} : network_starts(model, args->hand);
+    const ChunkStarts starts =
+        model.empty() ? ChunkStarts{} : network_starts(model, args->hand, args->synthesis.threads);
     const HandModel hand = HandModel::from_urdf(args->hand);
     options.num_grasps = args->num_grasps;
     options.seed = args->seed;

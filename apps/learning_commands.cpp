@@ -284,14 +284,15 @@ int main(int argc, char** argv) {
       "generate|dataset build` with --init dro:MODEL)"};
   app.set_version_flag("--version", std::string("dexsynth ") + DEXSYNTH_VERSION);
   app.require_subcommand(1);
-  dexsynth::cli::set_network_starts_factory([](const std::string& model, const std::string& hand_urdf) {
-    // One grasp's forward pass is too small to share (docs/BENCHMARKS.md, dro_net_bench); --threads goes
-    // to the synthesis.
-    dexsynth::learning::set_compute_threads(1);
-    auto starts = std::make_shared<const dexsynth::learning::NetworkStarts>(model, hand_urdf);
-    return [starts](const dexsynth::ObjectModel& object, std::uint64_t seed, std::uint64_t first_index,
-                    int count) { return (*starts)(object, seed, first_index, count); };
-  });
+  dexsynth::cli::set_network_starts_factory(
+      [](const std::string& model, const std::string& hand_urdf, int threads) {
+        // One grasp's forward pass is too small to share (docs/BENCHMARKS.md, dro_net_bench): --threads runs
+        // grasps side by side instead.
+        dexsynth::learning::set_compute_threads(1);
+        auto starts = std::make_shared<const dexsynth::learning::NetworkStarts>(model, hand_urdf, threads);
+        return [starts](const dexsynth::ObjectModel& object, std::uint64_t seed, std::uint64_t first_index,
+                        int count) { return (*starts)(object, seed, first_index, count); };
+      });
   dexsynth::cli::add_train(app);
   dexsynth::cli::add_predict(app);
   dexsynth::cli::add_generate_command(app);

@@ -33,8 +33,8 @@ std::string init_model_file(const std::string& init) {
 
 void set_network_starts_factory(NetworkStartsFactory made) { factory() = std::move(made); }
 
-ChunkStarts network_starts(const std::string& model_file, const std::string& hand_urdf) {
-  if (factory()) return factory()(model_file, hand_urdf);
+ChunkStarts network_starts(const std::string& model_file, const std::string& hand_urdf, int threads) {
+  if (factory()) return factory()(model_file, hand_urdf, threads);
   run_learning_program(command_line(), "--init dro:MODEL");
 }
 

@@ -18,13 +18,13 @@ void add_init_option(CLI::App* command, std::string& init);
 /// anything else, or for a model file that does not exist.
 std::string init_model_file(const std::string& init);
 
-/// How dexsynth-learn makes the starts of a model for a hand (learning::NetworkStarts).
+/// How dexsynth-learn makes the starts of a model for a hand on `threads` (learning::NetworkStarts).
 using NetworkStartsFactory =
-    std::function<ChunkStarts(const std::string& model_file, const std::string& hand_urdf)>;
+    std::function<ChunkStarts(const std::string& model_file, const std::string& hand_urdf, int threads)>;
 void set_network_starts_factory(NetworkStartsFactory factory);
 
 /// The starts of a model for a hand. Where no factory is set (dexsynth), the command line that is running
 /// is run again by dexsynth-learn beside this program, and this does not return.
-ChunkStarts network_starts(const std::string& model_file, const std::string& hand_urdf);
+ChunkStarts network_starts(const std::string& model_file, const std::string& hand_urdf, int threads);
 
 }  // namespace dexsynth::cli

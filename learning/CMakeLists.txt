@@ -2,7 +2,8 @@
 dexsynth_add_module(learning
   SOURCES src/config.cpp src/encoders.cpp src/distance_kernel.cpp src/dro_net.cpp src/training_data.cpp
     src/training.cpp src/inference.cpp
-  PUBLIC dexsynth::core dexsynth::kinematics dexsynth::dataset dexsynth::dro)
+  PUBLIC dexsynth::core dexsynth::kinematics dexsynth::dataset dexsynth::dro
+  PRIVATE TBB::tbb)
 # The public headers hold torch::nn modules, so torch is a public dependency. Only in the build tree: the
 # installed package config does not find Torch yet (docs/LEARNING.md), and an exported reference to the
 # imported `torch` target would break find_package(dexsynth) for every user, not only those of learning.

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
@@ -14,7 +16,7 @@ namespace dexsynth::learning {
 
 PredictedMatrices predict_matrices(const LoadedModel& model, const HandModel& hand,
                                    const SurfaceSamples& surface, int count, std::uint64_t seed,
-                                   std::uint64_t first_index) {
+                                   std::uint64_t first_index, int threads) {
   require_input(count > 0, "predict: the number of grasps must be > 0");
   TrainingDataOptions data = model.info.data;
   data.object_noise = 0.0;
@@ -34,25 +36,27 @@ PredictedMatrices predict_matrices(const LoadedModel& model, const HandModel& ha
     examples.push_back({0, hand.full_from_independent(q)});
   }
   const DroTrainingSet set(hand, {object}, examples, data);
-  torch::NoGradGuard no_grad;
   DroNet network = model.model;
   network->eval();
   PredictedMatrices predicted;
-  for (int first = 0; first < count; first += 8) {  // batches of 8 inputs: bounded memory
-    std::vector<int> part;
-    for (int i = first; i < std::min(count, first + 8); ++i) part.push_back(i);
-    const TrainingBatch batch = set.batch(part, seed, first_index);
-    for (size_t b = 0; b < part.size(); ++b) {
-      const DroNetOutput output =
-          network->forward(batch.robot.slice(0, b, b + 1), batch.object.slice(0, b, b + 1), {},
-                           split_seed(seed, first_index + static_cast<std::uint64_t>(part[b])));
-      const torch::Tensor cloud = batch.object[b].to(torch::kFloat64).contiguous();
+  predicted.distances.resize(count);
+  predicted.object_W.resize(count);
+  // Grasp by grasp: each draws from its own seeds and its own generator, so any thread count gives the same
+  // matrices; eval() has frozen BatchNorm, so the forward passes share nothing they write.
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(0, count, [&](int i) {
+      torch::NoGradGuard no_grad;  // per thread
+      const TrainingBatch batch = set.batch({i}, seed, first_index);
+      const DroNetOutput output = network->forward(
+          batch.robot, batch.object, {}, split_seed(seed, first_index + static_cast<std::uint64_t>(i)));
+      const torch::Tensor cloud = batch.object[0].to(torch::kFloat64).contiguous();
       Points3 object_W(cloud.size(0), 3);
       std::copy(cloud.data_ptr<double>(), cloud.data_ptr<double>() + cloud.numel(), object_W.data());
-      predicted.distances.push_back(to_eigen_matrix(output.matrix[0]));
-      predicted.object_W.push_back(std::move(object_W));
-    }
-  }
+      predicted.distances[i] = to_eigen_matrix(output.matrix[0]);
+      predicted.object_W[i] = std::move(object_W);
+    });
+  });
   return predicted;
 }
 
@@ -68,8 +72,10 @@ HandModel hand_at_cloud_size(const std::filesystem::path& urdf, int points) {
   return HandModel::from_urdf(urdf, options);
 }
 
-NetworkStarts::NetworkStarts(const std::filesystem::path& model_file, const std::filesystem::path& hand_urdf)
-    : model_(load_model(model_file)),
+NetworkStarts::NetworkStarts(const std::filesystem::path& model_file, const std::filesystem::path& hand_urdf,
+                             int threads)
+    : threads_(threads),
+      model_(load_model(model_file)),
       hand_(hand_at_cloud_size(hand_urdf, static_cast<int>(model_.info.config.points))) {
   require_input(hand_.name() == model_.info.hand_name,
                 "model '" + model_file.string() + "' was trained on hand '" + model_.info.hand_name +
@@ -79,14 +85,17 @@ NetworkStarts::NetworkStarts(const std::filesystem::path& model_file, const std:
 std::vector<Eigen::VectorXd> NetworkStarts::operator()(const ObjectModel& object, std::uint64_t seed,
                                                        std::uint64_t first_index, int count) const {
   const PredictedMatrices predicted = predict_matrices(
-      model_, hand_, network_surface_samples(model_, object, seed), count, seed, first_index);
+      model_, hand_, network_surface_samples(model_, object, seed), count, seed, first_index, threads_);
   const dro::RefineOptions defaults;  // the multilateration and recovery that `refine` uses
-  std::vector<Eigen::VectorXd> starts;
-  for (size_t i = 0; i < predicted.distances.size(); ++i) {
-    const Points3 points_W =
-        dro::multilaterate(predicted.distances[i], predicted.object_W[i], defaults.multilateration);
-    starts.push_back(dro::recover_pose(hand_, points_W, {}, defaults.recovery, defaults.synthesis).q_full);
-  }
+  std::vector<Eigen::VectorXd> starts(count);
+  tbb::task_arena arena(threads_ > 0 ? threads_ : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(0, count, [&](int i) {
+      const Points3 points_W =
+          dro::multilaterate(predicted.distances[i], predicted.object_W[i], defaults.multilateration);
+      starts[i] = dro::recover_pose(hand_, points_W, {}, defaults.recovery, defaults.synthesis).q_full;
+    });
+  });
   return starts;
 }
 

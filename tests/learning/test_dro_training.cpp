@@ -334,7 +334,7 @@ TEST(Training, AResumedRunEqualsOneThatNeverStopped) {
   EXPECT_THROW(load_model(file), InputError);
 }
 
-TEST(Inference, PredictsOneMatrixPerGraspOnTheObjectsOwnSamplesIndependentlyOfTheCountAndChunks) {
+TEST(Inference, PredictsOneMatrixPerGraspOnTheObjectsOwnSamplesIndependentlyOfTheCountChunksAndThreads) {
   const HandModel hand = demo_hand();
   LoadedModel model;
   model.info.config = tiny_config();
@@ -359,6 +359,9 @@ TEST(Inference, PredictsOneMatrixPerGraspOnTheObjectsOwnSamplesIndependentlyOfTh
     for (Eigen::Index j = 0; j < ten.object_W[i].rows(); ++j)
       EXPECT_LT((surface.points.rowwise() - ten.object_W[i].row(j)).rowwise().norm().minCoeff(), 1e-7);
   }
+  // On 2 threads: the same matrices.
+  const PredictedMatrices threaded = predict_matrices(model, hand, surface, 10, 9, 0, /*threads=*/2);
+  for (size_t i = 0; i < 10; ++i) EXPECT_EQ(threaded.distances[i], ten.distances[i]) << "grasp " << i;
   // Grasps 4 to 9 as a chunk of their own: what the whole run predicted for them.
   const PredictedMatrices chunk = predict_matrices(model, hand, surface, 6, 9, /*first_index=*/4);
   ASSERT_EQ(chunk.distances.size(), 6u);

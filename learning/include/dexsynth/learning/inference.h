@@ -26,10 +26,11 @@ struct PredictedMatrices {
 /// is the hand's cloud at a uniformly random base orientation, then the training's initial pose around it
 /// (turned up to max_initial_rotation, joints near their lower limits); the object cloud is `points` of
 /// the samples, without noise; the latent is the prior's. Every choice of grasp g is drawn from (seed, g),
-/// so a run split into chunks predicts what one run does.
+/// so a run split into chunks predicts what one run does, on any number of `threads` (TBB; 0: all cores;
+/// call set_compute_threads(1) first, so that each forward pass keeps to its thread).
 PredictedMatrices predict_matrices(const LoadedModel& model, const HandModel& hand,
                                    const SurfaceSamples& surface, int count, std::uint64_t seed,
-                                   std::uint64_t first_index = 0);
+                                   std::uint64_t first_index = 0, int threads = 1);
 
 /// The hand of `urdf` with a point cloud of `points` (a model's config.points), as the network sees it.
 HandModel hand_at_cloud_size(const std::filesystem::path& urdf, int points);
@@ -44,9 +45,11 @@ SurfaceSamples network_surface_samples(const LoadedModel& model, const ObjectMod
 /// dro's recovery (multilateration, Kabsch, IK) finds in the network's matrix g.
 class NetworkStarts {
  public:
-  /// Loads the model and `hand_urdf` at the model's cloud size. Throws InputError when the file is no
-  /// model or the hand is not the one it was trained on.
-  NetworkStarts(const std::filesystem::path& model_file, const std::filesystem::path& hand_urdf);
+  /// Loads the model and `hand_urdf` at the model's cloud size; predicts and recovers on `threads` (0: all
+  /// cores), with the same result for any number. Throws InputError when the file is no model or the hand
+  /// is not the one it was trained on.
+  NetworkStarts(const std::filesystem::path& model_file, const std::filesystem::path& hand_urdf,
+                int threads = 1);
 
   /// Full configurations of grasps [first_index, first_index + count) on `object` (any HandModel of the
   /// same URDF takes them); the network's choices are drawn from `seed` as in predict_matrices.
@@ -56,6 +59,7 @@ class NetworkStarts {
   const ModelInfo& info() const { return model_.info; }
 
  private:
+  int threads_;
   LoadedModel model_;
   HandModel hand_;
 };
