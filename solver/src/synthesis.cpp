@@ -306,11 +306,14 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
 
   // One attempt at grasp `index` from the seed `attempt_seed`; returns how far it breaks the retry limits at
   // the grasp and the pre-grasp (0 without retries; above 1: make it again).
-  const auto attempt_grasp = [&](int index, std::uint64_t attempt_seed, SynthesizedGrasp& grasp) {
+  const auto attempt_grasp = [&](int index, int attempt, std::uint64_t attempt_seed,
+                                 SynthesizedGrasp& grasp) {
     Random random(attempt_seed);
     HandData data(hand);
+    // A retry of a given start begins at the initialiser: from the same start the optimiser mostly makes
+    // the same crossing again (docs/LEARNING.md, "--init dro").
     Eigen::VectorXd q =
-        options.initial_q_full.empty()
+        options.initial_q_full.empty() || attempt > 0
             ? initial_configuration(hand, palm, object, options, random)
             : hand.independent_from_full(options.initial_q_full[index % options.initial_q_full.size()]);
     q = q.cwiseMax(lower).cwiseMin(upper);
@@ -401,7 +404,8 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     for (int attempt = 0; attempt < options.retry.max_attempts; ++attempt) {
       SynthesizedGrasp candidate;
       double broken = attempt_grasp(
-          index, attempt == 0 ? seed : split_seed(seed, static_cast<std::uint64_t>(attempt)), candidate);
+          index, attempt, attempt == 0 ? seed : split_seed(seed, static_cast<std::uint64_t>(attempt)),
+          candidate);
       if (!std::isfinite(broken)) broken = std::numeric_limits<double>::infinity();
       if (attempt == 0 || broken < kept_violation) {
         grasp = std::move(candidate);

@@ -106,7 +106,8 @@ struct SynthesisOptions {
   /// along; a pregrasp_distance of 0 makes none.
   ClosingPoseOptions closing_poses;
   RetryOptions retry;
-  /// Instead of the initialiser: start grasp i from initial_q_full[i % size] (full vectors).
+  /// Instead of the initialiser: start grasp i from initial_q_full[i % size] (full vectors). Its retries
+  /// (RetryOptions) start from the initialiser; max_attempts = 1 keeps every grasp on its given start.
   std::vector<Eigen::VectorXd> initial_q_full;
   int threads = 0;  ///< 0: TBB's default
 };
