@@ -195,6 +195,38 @@ TEST(Synthesis, GraspsSunkIntoTheSimulatedPiecesAreMadeAgain) {
   for (const SynthesizedGrasp& grasp : no_pregrasp.grasps) EXPECT_EQ(grasp.attempts, 1);
 }
 
+// A grasp given its start (initial_q_full) that breaks the retry limits is made again from the initialiser,
+// not from the same start, where the optimiser would make the same grasp again: a box piece around the given
+// start's hand, far from the sphere, sinks attempt 0 and no other (Allegro, the 4 cm sphere; no exploration
+// or refinement, so each grasp stays where it starts).
+TEST(Synthesis, AGivenStartThatBreaksTheRetryLimitsIsMadeAgainFromTheInitialiser) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const CentredSphere sphere;
+  SynthesisOptions options;
+  options.num_grasps = 3;
+  options.link_penetration = false;  // the pieces alone decide
+  options.explorer.steps = 0;
+  options.solver = RefinementSolver::kExploreOnly;
+  Eigen::VectorXd start = hand.canonical_full_configuration();
+  start[0] = 0.8;  // the base 0.8 m along x
+  options.initial_q_full = {start};
+  TriangleMesh box = Shape::box(Eigen::Vector3d::Constant(0.6)).tessellate();
+  box.vertices.col(0).array() += 0.8;
+  const std::vector<TriangleMesh> pieces = {box};
+  const SynthesisObject object{sphere.field, sphere.object.surface, &pieces};
+  const SynthesisResult retried = synthesize(hand, object, options);
+  options.retry.max_attempts = 1;
+  const SynthesisResult kept = synthesize(hand, object, options);
+  for (int i = 0; i < options.num_grasps; ++i) {
+    EXPECT_EQ(retried.grasps[i].attempts, 2) << "grasp " << i;
+    EXPECT_EQ(retried.grasps[i].attempt, 1) << "grasp " << i;
+    EXPECT_LT(retried.grasps[i].q_full.head<3>().norm(), 0.4) << "grasp " << i << ": not around the sphere";
+    // With one attempt, each grasp stays on its given start.
+    EXPECT_EQ(kept.grasps[i].attempts, 1);
+    EXPECT_LT((kept.grasps[i].q_full - start).cwiseAbs().maxCoeff(), 1e-12) << "grasp " << i;
+  }
+}
+
 // The optional DFC rank term enters the energy only with a positive weight, and the energy recorded for it
 // is the term evaluated afresh at the grasp (Barrett on the ContactDB apple: three contacts, where about a
 // third of the grasps end with the term active).
