@@ -8,6 +8,7 @@ same hand, seed and -n:
   (c) random initialiser + annealing explorer + refinement   `dexsynth generate`
   (d) network -> recovery as the starts of (c)   `dexsynth generate --init dro:MODEL`
   (e) as (d) with a quarter of the explorer's steps   `... --explore-steps 50`
+  (f) as (d), every grasp kept on its network start (no retries)   `... --attempts 1`
 each on one thread, then `dexsynth validate` under `paper` and `strict`. Prints a markdown table: grasps,
 CPU seconds of the synthesis commands (user + system, whole processes: libtorch's loading included), grasps
 per CPU-second, paper and strict success, holding grasps per CPU-second, diversity (mean per-dimension std
@@ -65,6 +66,7 @@ def main():
         "(c) generate (random init + explorer)": ["generate"],
         "(d) generate --init dro (network starts + explorer)": ["generate", "--init", "dro:" + args.model],
         "(e) as (d), --explore-steps 50": ["generate", "--init", "dro:" + args.model, "--explore-steps", "50"],
+        "(f) as (d), --attempts 1": ["generate", "--init", "dro:" + args.model, "--attempts", "1"],
     }
     figures = {m: {"grasps": 0, "cpu": 0.0, "paper": 0, "strict": 0, "diversity": []} for m in methods}
     for name in unseen:
