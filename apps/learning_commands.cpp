@@ -238,11 +238,7 @@ void add_predict(CLI::App& app) {
     // to the refinement.
     learning::set_compute_threads(1);
     const learning::LoadedModel loaded = learning::load_model(args->model);
-    const int points = static_cast<int>(loaded.info.config.points);
-    const HandModel hand = learning::hand_at_cloud_size(args->hand, points);
-    require_input(hand.name() == loaded.info.hand_name,
-                  "--model '" + args->model + "' was trained on hand '" + loaded.info.hand_name +
-                      "', --hand is '" + hand.name() + "'");
+    const HandModel hand = learning::hand_for_model(loaded, args->model, args->hand);
     const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
                                                          {}, args->synthesis.solid_with_pieces());
     const auto start = std::chrono::steady_clock::now();

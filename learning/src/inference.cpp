@@ -72,15 +72,20 @@ HandModel hand_at_cloud_size(const std::filesystem::path& urdf, int points) {
   return HandModel::from_urdf(urdf, options);
 }
 
+HandModel hand_for_model(const LoadedModel& model, const std::filesystem::path& model_file,
+                         const std::filesystem::path& urdf) {
+  HandModel hand = hand_at_cloud_size(urdf, static_cast<int>(model.info.config.points));
+  require_input(hand.name() == model.info.hand_name,
+                "model '" + model_file.string() + "' was trained on hand '" + model.info.hand_name +
+                    "', not on '" + hand.name() + "' (" + urdf.string() + ")");
+  return hand;
+}
+
 NetworkStarts::NetworkStarts(const std::filesystem::path& model_file, const std::filesystem::path& hand_urdf,
                              int threads)
     : threads_(threads),
       model_(load_model(model_file)),
-      hand_(hand_at_cloud_size(hand_urdf, static_cast<int>(model_.info.config.points))) {
-  require_input(hand_.name() == model_.info.hand_name,
-                "model '" + model_file.string() + "' was trained on hand '" + model_.info.hand_name +
-                    "', not on '" + hand_.name() + "' (" + hand_urdf.string() + ")");
-}
+      hand_(hand_for_model(model_, model_file, hand_urdf)) {}
 
 std::vector<Eigen::VectorXd> NetworkStarts::operator()(const ObjectModel& object, std::uint64_t seed,
                                                        std::uint64_t first_index, int count) const {

@@ -35,6 +35,11 @@ PredictedMatrices predict_matrices(const LoadedModel& model, const HandModel& ha
 /// The hand of `urdf` with a point cloud of `points` (a model's config.points), as the network sees it.
 HandModel hand_at_cloud_size(const std::filesystem::path& urdf, int points);
 
+/// The hand of `urdf` at `model`'s cloud size. Throws InputError, naming `model_file`, when it is not the
+/// hand the model was trained on.
+HandModel hand_for_model(const LoadedModel& model, const std::filesystem::path& model_file,
+                         const std::filesystem::path& urdf);
+
 /// The surface samples the network's object clouds are drawn from: the model's object_samples of `object`,
 /// from (seed, the object's name).
 SurfaceSamples network_surface_samples(const LoadedModel& model, const ObjectModel& object,
