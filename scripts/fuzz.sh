@@ -108,9 +108,9 @@ export LSAN_OPTIONS=suppressions=$out/lsan.txt:print_suppressions=0
 # fuzz_grasp_file: tests/reliability/regressions/hdf5_huge_metadata_allocation.h5) and reports a NULL as
 # an error, which dexsynth turns into "not an HDF5 file"; ASan would abort on the request instead.
 # A corrupt string reference makes HDF5 allocate and zero what it claims (gigabytes; fuzz_table and
-# fuzz_grasp_file timed out on it in round 8): the normal build's string-reading child has 1 GiB more
-# address space than it started with (io/src/global_heap_check.cpp); under ASan no request above 1 GiB
-# is granted either.
+# fuzz_grasp_file timed out on it in round 8): the normal build's string-reading child has 256 MiB plus 16
+# bytes per byte of the file more address space than it started with, at most 1 GiB
+# (io/src/global_heap_check.cpp); under ASan no request above 1 GiB is granted either.
 export ASAN_OPTIONS=allocator_may_return_null=1:max_allocation_size_mb=1024
 # The same cache asks for up to 4 GB of address space for an entry a corrupt superblock claims (fuzz_table,
 # fuzz_dro_matrix: tests/reliability/regressions/hdf5_4gb_*.h5), then fails to read it: the normal build

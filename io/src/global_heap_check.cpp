@@ -168,9 +168,17 @@ herr_t read_object_strings(hid_t root, const char* name, const H5O_info_t* info,
   return 0;
 }
 
+/// The memory the string-reading child may take beyond what it has. A string's bytes lie uncompressed in the
+/// file's global heaps, so a real file's strings need about the file's size; 256 MiB is room for HDF5's
+/// buffers and for one pointer per string of a compressed dataset. A corrupt length claims more.
+[[maybe_unused]] std::uint64_t string_read_allowance(std::uint64_t file_size) {
+  return std::min<std::uint64_t>(std::uint64_t{1} << 30, (std::uint64_t{256} << 20) + 16 * file_size);
+}
+
 /// In a child process: every string of every object (what any reader could ask for). The child leaves
 /// with _exit: the parent's HDF5 files must not be flushed or closed by a copy of the library.
-[[noreturn]] void read_every_string_and_exit(const std::filesystem::path& path) {
+[[noreturn]] void read_every_string_and_exit(const std::filesystem::path& path,
+                                             [[maybe_unused]] std::uint64_t file_size) {
   // Die of the signal itself: the parent's handlers (a crash reporter, a sanitizer, libFuzzer writing a
   // crash input) are for the parent's crashes, and this one is expected.
   for (int signal_number : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(signal_number, SIG_DFL);
@@ -180,13 +188,14 @@ herr_t read_object_strings(hid_t root, const char* name, const H5O_info_t* info,
   __sanitizer_set_death_callback(nullptr);
 #else
   // A corrupt string reference can claim gigabytes, which HDF5 allocates and zeroes before it finds out
-  // (fuzz_table: 8.4 GB and 31 s for a 6 kB file): the child may use 1 GiB more than it has, and a read
-  // that fails for it refuses the file. (Not under ASan, whose shadow memory needs the address space; the
-  // fuzzers cap allocations with its max_allocation_size_mb instead.)
+  // (fuzz_table: 8.4 GB and 31 s for a 6 kB file): the child may use string_read_allowance more than it
+  // has, and a read that fails for it refuses the file. (Not under ASan, whose shadow memory needs the
+  // address space; the fuzzers cap allocations with its max_allocation_size_mb instead.)
   if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
     unsigned long pages = 0;
     if (std::fscanf(statm, "%lu", &pages) == 1) {
-      const rlim_t limit = static_cast<rlim_t>(pages) * ::sysconf(_SC_PAGESIZE) + (rlim_t{1} << 30);
+      const rlim_t limit =
+          static_cast<rlim_t>(pages) * ::sysconf(_SC_PAGESIZE) + string_read_allowance(file_size);
       const struct rlimit address_space { limit, limit };
       ::setrlimit(RLIMIT_AS, &address_space);
     }
@@ -200,10 +209,10 @@ herr_t read_object_strings(hid_t root, const char* name, const H5O_info_t* info,
 }
 
 /// Why the child reading `path`'s strings failed (a signal, or no end within the time limit), or empty.
-std::string probe_strings(const std::filesystem::path& path) {
+std::string probe_strings(const std::filesystem::path& path, std::uint64_t file_size) {
   const pid_t child = ::fork();
   if (child < 0) return {};  // no process to spare: the heap walk above is what is checked
-  if (child == 0) read_every_string_and_exit(path);
+  if (child == 0) read_every_string_and_exit(path, file_size);
   using Clock = std::chrono::steady_clock;
   const auto deadline = Clock::now() + std::chrono::seconds(60);
   int status = 0;
@@ -224,7 +233,7 @@ std::string probe_strings(const std::filesystem::path& path) {
            std::to_string(WTERMSIG(status)) + ", " + ::strsignal(WTERMSIG(status)) + ")";
   if (WEXITSTATUS(status) == kStringReadFailed)
     return "HDF5 could not read its variable-length strings (a corrupt reference, or strings claiming more "
-           "than 1 GiB)";
+           "memory than the file could need)";
   // Anything else is a sanitizer's report of a crash.
   if (WEXITSTATUS(status) != 0)
     return "HDF5 crashed reading its variable-length strings (exit status " +
@@ -265,7 +274,7 @@ void check_global_heaps(const std::filesystem::path& path) {
   }
   ::munmap(mapped, file_size);
   if (fault.empty()) {
-    const std::string crash = probe_strings(path);
+    const std::string crash = probe_strings(path, file_size);
     if (crash.empty()) return;
     fault = "a corrupt HDF5 file: " + crash;
   }

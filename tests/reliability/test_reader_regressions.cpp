@@ -3,9 +3,12 @@
 // that folder makes a reader throw anything else (or crash, under scripts/sanitize.sh asan).
 
 #include <chrono>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <string>
 
 #include <tuple>
@@ -146,8 +149,8 @@ TEST(ReaderRegressions, ElementSizesBeyondRealTypesAreRefused) {
 
 // A results file and a grasp file whose string references claim gigabytes (fuzz_table, fuzz_grasp_file,
 // round 8): HDF5 allocated and zeroed what they claimed, 1.7 to 8.4 GB resident and 10 to 31 s, before the
-// reads failed. The string-reading child has 1 GiB of address space to spare, and a read it cannot make
-// refuses the file.
+// reads failed. The string-reading child has at most 1 GiB of address space to spare, and a read it cannot
+// make refuses the file.
 TEST(ReaderRegressions, StringReferencesClaimingGigabytesAreRefusedQuickly) {
   for (const char* name :
        {"hdf5_vlen_reference_claims_gigabytes.h5", "hdf5_vlen_reference_claims_gigabytes_grasps.h5"}) {
@@ -160,6 +163,54 @@ TEST(ReaderRegressions, StringReferencesClaimingGigabytesAreRefusedQuickly) {
     // Not a timing test: 10 s is fifty times the refusal's cost, a tenth of HDF5's zeroing.
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 10.0) << name;
   }
+}
+
+// A string reference that claims less than a gigabyte but far more than its file could hold (a slow
+// fuzz_table input of round 9: 3.6 s and 0.7 GB, within the 1 GiB the child had then). The child's
+// allowance now follows the file's size: the same 6 kB file claiming 400 MB is refused, claiming 64 MB it
+// still reads (HDF5 zeroes what a length claims and then copies the real string: h5py reads it too).
+TEST(ReaderRegressions, StringReferencesClaimingMoreThanTheFileCouldNeedAreRefused) {
+  const std::filesystem::path file = std::filesystem::temp_directory_path() / "dexsynth_vlen_claim.h5";
+  const auto write_names_claiming = [&](std::uint32_t claimed_bytes) {
+    const hid_t h5 = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, H5T_VARIABLE);
+    const hsize_t count = 2;
+    const hid_t space = H5Screate_simple(1, &count, nullptr);
+    const hid_t dataset = H5Dcreate2(h5, "names", type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const char* names[2] = {"apple", "banana"};
+    H5Dwrite(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, names);
+    H5Dclose(dataset);
+    H5Sclose(space);
+    H5Tclose(type);
+    H5Fclose(h5);
+    // A stored reference is (length: 4 bytes, collection address: 8, index: 4); the collection is the
+    // file's one "GCOL". Change the first reference's length.
+    std::string bytes;
+    {
+      std::ifstream in(file, std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    const std::uint64_t collection = bytes.find("GCOL");
+    ASSERT_NE(collection, std::string::npos);
+    const std::string address(reinterpret_cast<const char*>(&collection), 8);  // little-endian, as HDF5's
+    const std::size_t reference = bytes.find(address);
+    ASSERT_TRUE(reference != std::string::npos && reference >= 4 && reference < collection);
+    ASSERT_EQ(bytes.compare(reference - 4, 4, std::string("\x05\0\0\0", 4)), 0);  // "apple"
+    std::memcpy(bytes.data() + reference - 4, &claimed_bytes, 4);
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
+  };
+  write_names_claiming(5);
+  EXPECT_NO_THROW(check_global_heaps(file));
+  write_names_claiming(64u << 20);
+  EXPECT_NO_THROW(check_global_heaps(file));
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "under ASan the child has no address-space limit (ASan's shadow memory needs it)";
+#endif
+  write_names_claiming(400u << 20);
+  const std::string message = refusal([&] { check_global_heaps(file); });
+  EXPECT_NE(message.find("HDF5 could not read its variable-length strings"), std::string::npos) << message;
+  std::filesystem::remove(file);
 }
 
 // A grasp file whose string attribute fails to read part-way (fuzz_grasp_file): refused, naming the file.
