@@ -4,12 +4,12 @@
 #include <cmath>
 #include <numbers>
 
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
+#include "dexsynth/core/parallel.h"
 #include "dexsynth/dro/refine.h"
 
 namespace dexsynth::learning {
@@ -45,7 +45,7 @@ PredictedMatrices predict_matrices(const LoadedModel& model, const HandModel& ha
   // matrices; eval() has frozen BatchNorm, so the forward passes share nothing they write.
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   arena.execute([&] {
-    tbb::parallel_for(0, count, [&](int i) {
+    parallel_for_each_index(0, count, [&](int i) {
       torch::NoGradGuard no_grad;  // per thread
       const TrainingBatch batch = set.batch({i}, seed, first_index);
       const DroNetOutput output = network->forward(
@@ -95,7 +95,7 @@ std::vector<Eigen::VectorXd> NetworkStarts::operator()(const ObjectModel& object
   std::vector<Eigen::VectorXd> starts(count);
   tbb::task_arena arena(threads_ > 0 ? threads_ : tbb::task_arena::automatic);
   arena.execute([&] {
-    tbb::parallel_for(0, count, [&](int i) {
+    parallel_for_each_index(0, count, [&](int i) {
       const Points3 points_W =
           dro::multilaterate(predicted.distances[i], predicted.object_W[i], defaults.multilateration);
       starts[i] = dro::recover_pose(hand_, points_W, {}, defaults.recovery, defaults.synthesis).q_full;
