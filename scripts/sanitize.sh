@@ -70,7 +70,10 @@ called_from_lib:libtbb.so
 SUPP
 # allocator_may_return_null: HDF5 asks malloc for sizes read from a corrupt file and handles the NULL
 # (tests/reliability/regressions/hdf5_huge_metadata_allocation.h5, docs/RELIABILITY.md); ASan would abort.
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:allocator_may_return_null=1
+# max_allocation_size_mb: the string-reading child of io/src/global_heap_check.cpp caps its address space
+# in normal builds only (ASan's shadow memory needs it); without a cap here, strings whose references claim
+# gigabytes were zeroed for 110 s (ReaderRegressions.StringReferencesClaimingGigabytesAreRefusedQuickly).
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:allocator_may_return_null=1:max_allocation_size_mb=1024
 export LSAN_OPTIONS=suppressions=$supp/lsan.txt:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export TSAN_OPTIONS=suppressions=$supp/tsan.txt:halt_on_error=1:second_deadlock_stack=1
