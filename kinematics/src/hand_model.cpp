@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -181,6 +182,48 @@ class HandModelBuilder {
 
   std::string where(const std::string& element) const { return "URDF '" + file_ + "', " + element; }
 
+  /// Every number of the attributes URDF defines as numbers is a whole number token: urdfdom reads
+  /// `xyz="0 0.01junk 0"` as 0 0.01 0 (a fuzz_urdf input), so a typo would move a link silently. The
+  /// counts and ranges are urdfdom's and the later checks' to judge.
+  void require_numeric_attributes(const tinyxml2::XMLElement* element) const {
+    static const std::map<std::string, std::vector<std::string>> kNumeric = {
+        {"origin", {"xyz", "rpy"}},
+        {"axis", {"xyz"}},
+        {"box", {"size"}},
+        {"cylinder", {"radius", "length"}},
+        {"sphere", {"radius"}},
+        {"mesh", {"scale"}},
+        {"limit", {"lower", "upper", "effort", "velocity"}},
+        {"mimic", {"multiplier", "offset"}},
+        {"mass", {"value"}},
+        {"inertia", {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"}},
+        {"dynamics", {"damping", "friction"}},
+        {"safety_controller", {"soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity"}},
+        {"calibration", {"rising", "falling"}},
+        {"color", {"rgba"}}};
+    for (; element != nullptr; element = element->NextSiblingElement()) {
+      if (const auto found = kNumeric.find(element->Name()); found != kNumeric.end()) {
+        for (const std::string& attribute : found->second) {
+          const char* text = element->Attribute(attribute.c_str());
+          if (text == nullptr) continue;
+          std::istringstream tokens(text);
+          for (std::string token; tokens >> token;) {
+            // from_chars: the C locale's numbers whatever the process's locale (as urdfdom reads them).
+            const char* begin = token.data() + (token[0] == '+' ? 1 : 0);
+            const char* end = token.data() + token.size();
+            double value = 0.0;
+            const auto [stop, error] = std::from_chars(begin, end, value);
+            require_input(begin != end && error == std::errc() && stop == end,
+                          where("line " + std::to_string(element->GetLineNum()) + ", <" + element->Name() +
+                                " " + attribute + "=\"" + text + "\">") +
+                              ": '" + token + "' is not a number");
+          }
+        }
+      }
+      require_numeric_attributes(element->FirstChildElement());
+    }
+  }
+
   /// The file order of joints (urdfdom keeps them in a name-sorted map) and the tree checks urdfdom
   /// does not make: two parents for one link, loops, floating and planar joints.
   std::vector<RawJoint> read_raw_structure(const std::string& xml) {
@@ -190,6 +233,7 @@ class HandModelBuilder {
     }
     const tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
     require_input(robot != nullptr, "URDF '" + file_ + "': no <robot> element");
+    require_numeric_attributes(robot->FirstChildElement());
     std::vector<RawJoint> joints;
     std::map<std::string, std::string> parent_of;
     for (const tinyxml2::XMLElement* element = robot->FirstChildElement("joint"); element != nullptr;

@@ -26,6 +26,8 @@ robot() { echo '<?xml version="1.0"?>'; echo '<robot name="t">'; cat; echo '</ro
 { link a; link b; joint j1 revolute a b ''; } | robot > no_limit.urdf
 { link a; link b; joint j1 revolute a ghost "$LIM"; } | robot > undefined_link.urdf
 { link a; link b; joint j1 floating a b ''; } | robot > floating.urdf
+# urdfdom reads "0.01junk" as 0.01 (fuzz_urdf): refused naming the line, the attribute and the token.
+{ link a; link b; joint j1 revolute a b "$LIM<origin xyz=\"0 0.01junk 0\"/>"; } | robot > number_with_junk.urdf
 { link a; link b; link c; joint j1 revolute a b "$LIM"; joint j1 revolute b c "$LIM"; } | robot > duplicate_joint.urdf
 { link a; link b; link c; joint j1 revolute a b "$LIM<mimic joint=\"j2\"/>"; joint j2 revolute b c "$LIM<mimic joint=\"j1\"/>"; } | robot > mimic_cycle.urdf
 { link a; link b; joint j1 revolute a b "$LIM<mimic joint=\"nope\"/>"; } | robot > mimic_unknown.urdf
