@@ -101,6 +101,16 @@ TEST(ReaderRegressions, PlyElementCountsBeyondTheFileAreRefusedBeforeAllocating)
   std::filesystem::remove(large);
 }
 
+// A PLY list whose count reads -1 from a signed count type (fuzz_mesh_ply, round 11): UBSan stopped the
+// cast of -1 to a size. A count must be a whole number of at least 0.
+TEST(ReaderRegressions, PlyListWithANegativeCountIsRefused) {
+  const std::filesystem::path file = kFolder / "ply_negative_list_count.ply";
+  const std::string message = refusal([&] { load_mesh(file); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("property 'verteoat': list count -1.000000 is not a count"), std::string::npos)
+      << message;
+}
+
 // A table whose dataset claims 2^40 rows in a 6 kB file (fuzz_table): refused before allocating 8 TB.
 TEST(ReaderRegressions, TableClaimingTrillionsOfRowsIsRefusedBeforeAllocating) {
   const std::filesystem::path file = kFolder / "table_claims_2e40_rows.h5";
