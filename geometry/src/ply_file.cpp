@@ -379,7 +379,8 @@ std::vector<TriangleMesh> read_ply(const std::filesystem::path& path, const Eige
         const std::optional<double> count = reader.read(property.count_type);
         if (!count) fail();
         // A signed or floating count type can hold what no list has (fuzz_mesh_ply: -1, which the cast
-        // below made undefined); a count beyond the file fails in skip and read.
+        // below made undefined). 10^15 only keeps the cast defined: a count beyond the file fails in skip
+        // and read.
         require_input(*count >= 0 && *count <= 1e15 && *count == std::floor(*count),
                       "mesh '" + file + "': " + element.name + " " + std::to_string(entry) + ", property '" +
                           property.name + "': list count " + std::to_string(*count) + " is not a count");
