@@ -145,11 +145,37 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
       ->capture_default_str();
   command
       ->add_option(
+          "--squeeze-force", args.squeeze_force,
+          "Squeeze by force instead (N, 0: by --squeeze-distance): every contact presses with at least "
+          "this normal force, the forces balanced against each other inside friction cones, for a "
+          "position controller of joint stiffness --squeeze-stiffness (q_squeeze = q_touch + J^T f / kp)")
+      ->capture_default_str();
+  command
+      ->add_option(
+          "--squeeze-stiffness", args.squeeze_stiffness,
+          "The finger joints' stiffness (N m / rad) the --squeeze-force squeeze is made for: the strict "
+          "test's finger kp")
+      ->capture_default_str();
+  command
+      ->add_option(
           "--attempts", args.attempts,
-          "Attempts per grasp: a grasp that the strict test would fail before any force, its fingers crossed "
-          "(a hand point more than 5 mm inside another link) or its pre-grasp sunk more than 4 mm into the "
-          "object's convex pieces, is synthesised again from a fresh start, at most this many times in "
-          "all; the one that breaks the limits least is kept. 1: never (the earlier behaviour)")
+          "Attempts per grasp: a grasp with its fingers crossed (a hand point more than 5 mm inside another "
+          "link), its pre-grasp sunk more than --retry-piece-depth into the object's convex pieces, or its "
+          "wrench-resistance energy above --retry-wrench, is synthesised again from a fresh start, at most "
+          "this many times in all; the one that breaks the limits least is kept. 1: never (the earlier "
+          "behaviour)")
+      ->capture_default_str();
+  command
+      ->add_option("--retry-piece-depth", args.retry_piece_depth,
+                   "With --attempts: how deep (m) a point of the hand at the pre-grasp may sit inside the "
+                   "object's convex pieces (what the simulator collides with) before the grasp is made again "
+                   "(0.004 before the balanced squeeze)")
+      ->capture_default_str();
+  command
+      ->add_option("--retry-wrench", args.retry_wrench,
+                   "With --attempts: the wrench-resistance energy (unweighted) above which a grasp is made "
+                   "again, since its contacts resist a push only with large forces; 0: not checked (the "
+                   "earlier behaviour)")
       ->capture_default_str();
 }
 
@@ -182,9 +208,22 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
                   std::string(name) + ": " + std::to_string(value) + " must be within [0, 0.05] m");
   options.closing_poses.pregrasp_distance = args.pregrasp_distance;
   options.closing_poses.squeeze_distance = args.squeeze_distance;
+  require_usage(std::isfinite(args.squeeze_force) && args.squeeze_force >= 0 && args.squeeze_force <= 100,
+                "--squeeze-force: " + std::to_string(args.squeeze_force) + " must be within [0, 100] N");
+  require_usage(std::isfinite(args.squeeze_stiffness) && args.squeeze_stiffness > 0,
+                "--squeeze-stiffness: " + std::to_string(args.squeeze_stiffness) + " must be > 0 N m / rad");
+  options.closing_poses.squeeze_force = args.squeeze_force;
+  options.closing_poses.squeeze_stiffness = args.squeeze_stiffness;
   require_usage(args.attempts >= 1 && args.attempts <= 100,
                 "--attempts: " + std::to_string(args.attempts) + " must be within [1, 100]");
   options.retry.max_attempts = args.attempts;
+  require_usage(
+      std::isfinite(args.retry_piece_depth) && args.retry_piece_depth > 0 && args.retry_piece_depth <= 0.05,
+      "--retry-piece-depth: " + std::to_string(args.retry_piece_depth) + " must be within (0, 0.05] m");
+  require_usage(std::isfinite(args.retry_wrench) && args.retry_wrench >= 0,
+                "--retry-wrench: " + std::to_string(args.retry_wrench) + " must be >= 0 (0: not checked)");
+  options.retry.max_piece_penetration = args.retry_piece_depth;
+  options.retry.max_wrench_resistance = args.retry_wrench;
   if (args.solver == "ipopt") {
     options.solver = RefinementSolver::kIpopt;
   } else if (args.solver == "explore-only") {

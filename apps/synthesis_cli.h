@@ -20,7 +20,11 @@ struct SynthesisArgs {
   bool link_penetration = true;
   double pregrasp_distance = ClosingPoseOptions{}.pregrasp_distance;
   double squeeze_distance = ClosingPoseOptions{}.squeeze_distance;
+  double squeeze_force = ClosingPoseOptions{}.squeeze_force;
+  double squeeze_stiffness = ClosingPoseOptions{}.squeeze_stiffness;
   int attempts = RetryOptions{}.max_attempts;
+  double retry_piece_depth = RetryOptions{}.max_piece_penetration;
+  double retry_wrench = RetryOptions{}.max_wrench_resistance;
   std::vector<std::string> ipopt_options, nlopt_options, weights;
 
   /// --solid mesh+pieces: grasps made against the mesh united with its convex pieces.

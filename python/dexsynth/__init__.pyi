@@ -26,7 +26,9 @@ class ClosingPoseOptions:
     squeeze_distance: float  # default 0.005
     iterations: int  # default 8
     damping: float  # default 0.0001
-    def __init__(self, *, pregrasp_distance: float = ..., squeeze_distance: float = ..., iterations: int = ..., damping: float = ...) -> None: ...
+    squeeze_force: float  # default 2.0
+    squeeze_stiffness: float  # default 5.0
+    def __init__(self, *, pregrasp_distance: float = ..., squeeze_distance: float = ..., iterations: int = ..., damping: float = ..., squeeze_force: float = ..., squeeze_stiffness: float = ...) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...
 
 class ControllerOptions:
@@ -642,8 +644,9 @@ class RetryOptions:
     """Grasps with crossed fingers or sunk into the simulator's pieces are made again (solver/synthesis.h)."""
     max_attempts: int  # default 3
     max_self_penetration: float  # default 0.005
-    max_piece_penetration: float  # default 0.004
-    def __init__(self, *, max_attempts: int = ..., max_self_penetration: float = ..., max_piece_penetration: float = ...) -> None: ...
+    max_piece_penetration: float  # default 0.002
+    max_wrench_resistance: float  # default 1.3
+    def __init__(self, *, max_attempts: int = ..., max_self_penetration: float = ..., max_piece_penetration: float = ..., max_wrench_resistance: float = ...) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...
 
 class SolveSummary:

@@ -157,12 +157,15 @@ void register_options(py::module_& m) {
   field(closing, "squeeze_distance", &ClosingPoseOptions::squeeze_distance);
   field(closing, "iterations", &ClosingPoseOptions::iterations);
   field(closing, "damping", &ClosingPoseOptions::damping);
+  field(closing, "squeeze_force", &ClosingPoseOptions::squeeze_force);
+  field(closing, "squeeze_stiffness", &ClosingPoseOptions::squeeze_stiffness);
   auto retry = options_class<RetryOptions>(
       m, "RetryOptions",
       "Grasps with crossed fingers or sunk into the simulator's pieces are made again (solver/synthesis.h).");
   field(retry, "max_attempts", &RetryOptions::max_attempts);
   field(retry, "max_self_penetration", &RetryOptions::max_self_penetration);
   field(retry, "max_piece_penetration", &RetryOptions::max_piece_penetration);
+  field(retry, "max_wrench_resistance", &RetryOptions::max_wrench_resistance);
   auto explorer = options_class<ExplorerOptions>(m, "ExplorerOptions", "The annealing explorer's options.");
   field(explorer, "steps", &ExplorerOptions::steps);
   field(explorer, "step_size", &ExplorerOptions::step_size);

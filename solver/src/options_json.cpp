@@ -141,33 +141,40 @@ void read_explorer(const json& j, ExplorerOptions& o, const std::string& w) {
 }
 
 json closing_poses_json(const ClosingPoseOptions& o) {
-  const auto& [pregrasp_distance, squeeze_distance, iterations, damping] = o;
+  const auto& [pregrasp_distance, squeeze_distance, iterations, damping, squeeze_force, squeeze_stiffness] =
+      o;
   return {{"pregrasp_distance", pregrasp_distance},
           {"squeeze_distance", squeeze_distance},
           {"iterations", iterations},
-          {"damping", damping}};
+          {"damping", damping},
+          {"squeeze_force", squeeze_force},
+          {"squeeze_stiffness", squeeze_stiffness}};
 }
 
 void read_closing_poses(const json& j, ClosingPoseOptions& o, const std::string& w) {
-  auto& [pregrasp_distance, squeeze_distance, iterations, damping] = o;
+  auto& [pregrasp_distance, squeeze_distance, iterations, damping, squeeze_force, squeeze_stiffness] = o;
   read(j, "pregrasp_distance", pregrasp_distance, w);
   read(j, "squeeze_distance", squeeze_distance, w);
   read(j, "iterations", iterations, w);
   read(j, "damping", damping, w);
+  read(j, "squeeze_force", squeeze_force, w);
+  read(j, "squeeze_stiffness", squeeze_stiffness, w);
 }
 
 json retry_json(const RetryOptions& o) {
-  const auto& [max_attempts, max_self_penetration, max_piece_penetration] = o;
+  const auto& [max_attempts, max_self_penetration, max_piece_penetration, max_wrench_resistance] = o;
   return {{"max_attempts", max_attempts},
           {"max_self_penetration", max_self_penetration},
-          {"max_piece_penetration", max_piece_penetration}};
+          {"max_piece_penetration", max_piece_penetration},
+          {"max_wrench_resistance", max_wrench_resistance}};
 }
 
 void read_retry(const json& j, RetryOptions& o, const std::string& w) {
-  auto& [max_attempts, max_self_penetration, max_piece_penetration] = o;
+  auto& [max_attempts, max_self_penetration, max_piece_penetration, max_wrench_resistance] = o;
   read(j, "max_attempts", max_attempts, w);
   read(j, "max_self_penetration", max_self_penetration, w);
   read(j, "max_piece_penetration", max_piece_penetration, w);
+  read(j, "max_wrench_resistance", max_wrench_resistance, w);
 }
 
 json ipopt_json(const IpoptOptions& o) {

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <limits>
 #include <memory>
@@ -103,15 +104,25 @@ void check_synthesis_options(const SynthesisOptions& options) {
   require_input(
       options.retry.max_attempts >= 1 && options.retry.max_attempts <= 100 &&
           std::isfinite(options.retry.max_self_penetration) && options.retry.max_self_penetration > 0 &&
-          std::isfinite(options.retry.max_piece_penetration) && options.retry.max_piece_penetration > 0,
-      "synthesis: retry needs max_attempts within [1, 100] and positive max_self_penetration and "
-      "max_piece_penetration (got " +
+          std::isfinite(options.retry.max_piece_penetration) && options.retry.max_piece_penetration > 0 &&
+          std::isfinite(options.retry.max_wrench_resistance) && options.retry.max_wrench_resistance >= 0,
+      "synthesis: retry needs max_attempts within [1, 100], positive max_self_penetration and "
+      "max_piece_penetration, and max_wrench_resistance >= 0 (got " +
           std::to_string(options.retry.max_attempts) + ", " +
           std::to_string(options.retry.max_self_penetration) + ", " +
-          std::to_string(options.retry.max_piece_penetration) + ")");
+          std::to_string(options.retry.max_piece_penetration) + ", " +
+          std::to_string(options.retry.max_wrench_resistance) + ")");
   require_input(options.contact_links_per_finger >= 1 && options.contact_links_per_finger <= 3,
                 "synthesis: contact_links_per_finger must be 1, 2 or 3 (got " +
                     std::to_string(options.contact_links_per_finger) + ")");
+  require_input(
+      std::isfinite(options.closing_poses.squeeze_force) && options.closing_poses.squeeze_force >= 0 &&
+          options.closing_poses.squeeze_force <= 100 &&
+          std::isfinite(options.closing_poses.squeeze_stiffness) &&
+          options.closing_poses.squeeze_stiffness > 0,
+      "synthesis: --squeeze-force must be within [0, 100] N and --squeeze-stiffness positive (got " +
+          std::to_string(options.closing_poses.squeeze_force) + ", " +
+          std::to_string(options.closing_poses.squeeze_stiffness) + ")");
   require_input(options.closing_poses.iterations >= 1 && options.closing_poses.damping >= 0,
                 "synthesis: closing_poses needs iterations >= 1 and damping >= 0");
 }
@@ -300,6 +311,9 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   const Eigen::VectorXd lower = hand.independent_lower(), upper = hand.independent_upper();
   SynthesisResult result;
   result.term_names = energy.term_names();
+  int wrench_index = -1;
+  for (size_t t = 0; t < result.term_names.size(); ++t)
+    if (result.term_names[t] == "wrench_resistance") wrench_index = static_cast<int>(t);
   result.grasps.resize(options.num_grasps);
   std::mutex progress_mutex;
   int finished = 0;
@@ -391,6 +405,10 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     double worst = violation(q, data, false);
     if (grasp.q_pregrasp.size() > 0)
       worst = std::max(worst, violation(hand.independent_from_full(grasp.q_pregrasp), data, true));
+    // Contacts that resist pushes and twists only with large forces slide under the strict test's push.
+    if (options.retry.max_wrench_resistance > 0 && wrench_index >= 0 && options.weights.wrench_resistance > 0)
+      worst = std::max(worst, grasp.terms[wrench_index] / options.weights.wrench_resistance /
+                                  options.retry.max_wrench_resistance);
     return worst;
   };
 

@@ -10,6 +10,7 @@
 #include "dexsynth/core/error.h"
 #include "dexsynth/energies/hand_collision.h"
 #include "dexsynth/energies/object_model_field.h"
+#include "dexsynth/energies/terms.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
 #include "dexsynth/solver/synthesis.h"
 #include "test_support.h"
@@ -137,6 +138,7 @@ TEST(Synthesis, GraspsWithCrossedFingersAreMadeAgain) {
   const SynthesisResult once = synthesize(hand, apple.object, options);
   options.retry.max_attempts = 3;
   options.retry.max_self_penetration = 0.002;  // below the default 5 mm, so that a dozen grasps retry some
+  options.retry.max_wrench_resistance = 0.0;   // the crossing alone decides
   const SynthesisResult retried = synthesize(hand, apple.object, options);
   const double limit = options.retry.max_self_penetration;
   int made_again = 0;
@@ -163,6 +165,61 @@ TEST(Synthesis, GraspsWithCrossedFingersAreMadeAgain) {
   EXPECT_THROW(synthesize(hand, apple.object, options), InputError);
 }
 
+/// The wrench-resistance energy (unweighted) of a grasp, from a term of its own at the grasp's contacts.
+double wrench_energy(const HandModel& hand, const ObjectField& field, const ContactCandidates& candidates,
+                     const SynthesizedGrasp& grasp) {
+  const WrenchResistanceTerm term;
+  const std::vector<LinkPoint> contacts = candidates.select(grasp.contacts);
+  HandData data(hand);
+  forward_kinematics(hand, data, grasp.q_full);
+  Eigen::VectorXd r(term.num_residuals(hand, static_cast<int>(contacts.size())));
+  term.evaluate(TermInput{hand, data, hand.independent_from_full(grasp.q_full), field, contacts}, r, nullptr);
+  return r.squaredNorm();
+}
+
+// A grasp whose contacts resist pushes only with large forces (its wrench-resistance energy above the
+// limit) is made again: grasps kept at the first attempt are within the limit and the same bits as a run
+// without retries; every retried grasp was above it at its first attempt, and is within it now or the
+// lowest of its attempts (Allegro on the ContactDB apple, energies from a term of the test's own).
+TEST(Synthesis, GraspsThatResistPushesOnlyWithLargeForcesAreMadeAgain) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const ContactDbApple apple;
+  SynthesisOptions options;
+  options.num_grasps = 12;
+  options.retry.max_attempts = 1;
+  const SynthesisResult once = synthesize(hand, apple.object, options);
+  options.retry.max_attempts = 3;
+  options.retry.max_self_penetration = 1.0;  // the wrench term alone decides
+  options.retry.max_wrench_resistance = 1.0;
+  const SynthesisResult retried = synthesize(hand, apple.object, options);
+  const ContactCandidates candidates = synthesis_contact_candidates(hand, options);
+  const double limit = options.retry.max_wrench_resistance;
+  int made_again = 0;
+  for (int i = 0; i < options.num_grasps; ++i) {
+    const SynthesizedGrasp& first = once.grasps[i];
+    const SynthesizedGrasp& kept = retried.grasps[i];
+    const double first_energy = wrench_energy(hand, apple.field, candidates, first);
+    if (kept.attempts == 1) {
+      EXPECT_EQ(kept.q_full, first.q_full) << "grasp " << i;
+      EXPECT_LE(first_energy, limit) << "grasp " << i;
+      continue;
+    }
+    ++made_again;
+    EXPECT_GT(first_energy, limit) << "grasp " << i << " was made again within the limit";
+    const double kept_energy = wrench_energy(hand, apple.field, candidates, kept);
+    EXPECT_TRUE(kept_energy <= limit || kept.attempts == 3) << "grasp " << i;
+    EXPECT_LE(kept_energy, first_energy) << "grasp " << i;
+  }
+  EXPECT_GT(made_again, 0) << "no grasp of this set needed another attempt: the test tests nothing";
+  EXPECT_LT(made_again, options.num_grasps) << "every grasp was made again: the limit tests nothing";
+  // Without the term in the energy there is nothing to check.
+  options.weights.wrench_resistance = 0.0;
+  for (const SynthesizedGrasp& grasp : synthesize(hand, apple.object, options).grasps)
+    EXPECT_EQ(grasp.attempts, 1);
+  options.retry.max_wrench_resistance = -1.0;
+  EXPECT_THROW(check_synthesis_options(options), InputError);
+}
+
 // The simulator's convex pieces, where the energy does not see them: a 1 m cube around the sphere holds
 // every pre-grasp metres deep, so every grasp is made again up to the limit; a cube far away holds none, and
 // the grasps are those of a run without pieces, bit for bit (Allegro, the 4 cm sphere).
@@ -172,6 +229,7 @@ TEST(Synthesis, GraspsSunkIntoTheSimulatedPiecesAreMadeAgain) {
   SynthesisOptions options;
   options.num_grasps = 6;
   options.link_penetration = false;  // the pieces alone decide
+  options.retry.max_wrench_resistance = 0.0;
   const SynthesisResult plain = synthesize(hand, sphere.object, options);
   const std::vector<TriangleMesh> around = {Shape::box(Eigen::Vector3d::Constant(1.0)).tessellate()};
   TriangleMesh far_away = Shape::box(Eigen::Vector3d::Constant(0.01)).tessellate();
@@ -205,6 +263,7 @@ TEST(Synthesis, AGivenStartThatBreaksTheRetryLimitsIsMadeAgainFromTheInitialiser
   SynthesisOptions options;
   options.num_grasps = 3;
   options.link_penetration = false;  // the pieces alone decide
+  options.retry.max_wrench_resistance = 0.0;
   options.explorer.steps = 0;
   options.solver = RefinementSolver::kExploreOnly;
   Eigen::VectorXd start = hand.canonical_full_configuration();
@@ -299,6 +358,7 @@ TEST(Synthesis, ContactLinksFollowEachFingerTowardsThePalm) {
   const ContactDbApple apple;
   SynthesisOptions options;
   options.num_grasps = 6;
+  options.retry.max_attempts = 1;  // the same starts for both: the retries keep other attempts for each
   options.contact_links_per_finger = 1;
   const SynthesisResult fingertip_grasps = synthesize(hand, apple.object, options);
   options.contact_links_per_finger = 2;

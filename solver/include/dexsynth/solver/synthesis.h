@@ -69,11 +69,15 @@ enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
 /// (48 spread per link) deeper than `max_self_penetration` inside the hull of a link the self-penetration
 /// term checks it against (crossed fingers; needs link_penetration), or deeper than `max_piece_penetration`
 /// inside one of the simulator's convex pieces (SynthesisObject::simulated_pieces). The optimiser rarely
-/// undoes either once made.
+/// undoes either once made. A grasp whose wrench-resistance term (unweighted) ends above
+/// `max_wrench_resistance` is made again too: such contacts resist a push only with large forces, and slide.
 struct RetryOptions {
-  int max_attempts = 3;                  ///< 1: no retries
-  double max_self_penetration = 0.005;   ///< m
-  double max_piece_penetration = 0.004;  ///< m: MuJoCo reads about 2.5 times deeper (docs/SYNTHESIS.md)
+  int max_attempts = 3;                 ///< 1: no retries
+  double max_self_penetration = 0.005;  ///< m
+  double max_piece_penetration =
+      0.002;  ///< m: a hand this deep in the pieces pushes the object out as it closes
+  double max_wrench_resistance =
+      1.3;  ///< of WrenchResistanceTerm's energy; 0: not checked (docs/SYNTHESIS.md)
 };
 
 struct SynthesisOptions {
