@@ -318,8 +318,8 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
   std::mutex progress_mutex;
   int finished = 0;
 
-  // One attempt at grasp `index` from the seed `attempt_seed`; returns how far it breaks the retry limits at
-  // the grasp and the pre-grasp (0 without retries; above 1: make it again).
+  // One attempt at grasp `index` from the seed `attempt_seed`; returns its score at the grasp and the
+  // pre-grasp (zero without retries).
   const auto attempt_grasp = [&](int index, int attempt, std::uint64_t attempt_seed,
                                  SynthesizedGrasp& grasp) {
     Random random(attempt_seed);
@@ -399,17 +399,20 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     grasp.terms = current.term_values;
     measure_contact_gap_and_penetration(hand, object.field, contacts, data, grasp);
     add_closing_poses(hand, object.field, contacts, options.closing_poses, grasp);
-    if (!retrying) return 0.0;
+    if (!retrying) return RetryScore{};
     // The strict test checks crossed fingers at the pre-grasp and the grasp, and the hand sunk into the
     // pieces where it starts, at the pre-grasp (at the grasp the contacts press into them).
     double worst = violation(q, data, false);
     if (grasp.q_pregrasp.size() > 0)
       worst = std::max(worst, violation(hand.independent_from_full(grasp.q_pregrasp), data, true));
+    // What the strict test fails at once comes first: an attempt beyond those limits ranks behind every
+    // attempt within them, so a weak but clear grasp is kept before a firm crossed or sunk one.
+    if (!(worst <= 1.0)) return RetryScore{true, worst};
     // Contacts that resist pushes and twists only with large forces slide under the strict test's push.
     if (options.retry.max_wrench_resistance > 0 && wrench_index >= 0 && options.weights.wrench_resistance > 0)
       worst = std::max(worst, grasp.terms[wrench_index] / options.weights.wrench_resistance /
                                   options.retry.max_wrench_resistance);
-    return worst;
+    return RetryScore{false, worst};
   };
 
   auto make_grasp = [&](int index) {
@@ -418,20 +421,20 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
         split_seed(options.seed, options.first_index + static_cast<std::uint64_t>(index));
     // Attempt 0 draws from the grasp's seed, attempt a > 0 from split_seed(seed, a); the first within the
     // retry limits is kept, else the attempt that breaks them least.
-    double kept_violation = std::numeric_limits<double>::infinity();
+    RetryScore kept_score;
     for (int attempt = 0; attempt < options.retry.max_attempts; ++attempt) {
       SynthesizedGrasp candidate;
-      double broken = attempt_grasp(
+      RetryScore score = attempt_grasp(
           index, attempt, attempt == 0 ? seed : split_seed(seed, static_cast<std::uint64_t>(attempt)),
           candidate);
-      if (!std::isfinite(broken)) broken = std::numeric_limits<double>::infinity();
-      if (attempt == 0 || broken < kept_violation) {
+      if (!std::isfinite(score.ratio)) score.ratio = std::numeric_limits<double>::infinity();
+      if (attempt == 0 || score < kept_score) {
         grasp = std::move(candidate);
         grasp.attempt = attempt;
-        kept_violation = broken;
+        kept_score = score;
       }
       grasp.attempts = attempt + 1;
-      if (broken <= 1.0) break;
+      if (score.within()) break;
     }
     grasp.seed = seed;
     if (progress) {

@@ -262,8 +262,8 @@ TEST(Synthesis, AGivenStartThatBreaksTheRetryLimitsIsMadeAgainFromTheInitialiser
   const CentredSphere sphere;
   SynthesisOptions options;
   options.num_grasps = 3;
-  options.link_penetration = false;  // the pieces alone decide
-  options.retry.max_wrench_resistance = 0.0;
+  options.link_penetration = false;           // the pieces alone decide
+  options.retry.max_wrench_resistance = 0.0;  // until the last part
   options.explorer.steps = 0;
   options.solver = RefinementSolver::kExploreOnly;
   Eigen::VectorXd start = hand.canonical_full_configuration();
@@ -284,6 +284,31 @@ TEST(Synthesis, AGivenStartThatBreaksTheRetryLimitsIsMadeAgainFromTheInitialiser
     EXPECT_EQ(kept.grasps[i].attempts, 1);
     EXPECT_LT((kept.grasps[i].q_full - start).cwiseAbs().maxCoeff(), 1e-12) << "grasp " << i;
   }
+  // A wrench limit no attempt meets: every grasp uses all three attempts, and the sunk start is not the one
+  // kept.
+  options.retry.max_attempts = 3;
+  options.retry.max_wrench_resistance = 1e-6;
+  options.num_grasps = 8;
+  const SynthesisResult weak = synthesize(hand, object, options);
+  for (int i = 0; i < options.num_grasps; ++i) {
+    EXPECT_EQ(weak.grasps[i].attempts, 3) << "grasp " << i;
+    EXPECT_NE(weak.grasps[i].attempt, 0) << "grasp " << i << ": the sunk start was kept";
+  }
+}
+
+// Attempts rank first by the limits the strict test fails at once, then by how far they break the rest: a
+// crossed or sunk attempt comes after every clear one, however weak, and an earlier rule (the largest
+// ratio of all) kept a grasp crossed by 6 mm (ratio 1.2) before a clear one of wrench energy 1.5 times its
+// limit.
+TEST(Synthesis, AttemptsBeyondTheStrictTestsImmediateLimitsRankLast) {
+  const RetryScore clear_weak{false, 1.5}, crossed{true, 1.2}, deeper{true, 3.0}, firm{false, 0.7};
+  EXPECT_LT(clear_weak, crossed);
+  EXPECT_FALSE(crossed < clear_weak);
+  EXPECT_LT(crossed, deeper);
+  EXPECT_LT(firm, clear_weak);
+  EXPECT_TRUE(firm.within());
+  EXPECT_FALSE(clear_weak.within());
+  EXPECT_FALSE((RetryScore{true, 0.5}.within()));
 }
 
 // The optional DFC rank term enters the energy only with a positive weight, and the energy recorded for it

@@ -71,6 +71,8 @@ enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
 /// inside one of the simulator's convex pieces (SynthesisObject::simulated_pieces). The optimiser rarely
 /// undoes either once made. A grasp whose wrench-resistance term (unweighted) ends above
 /// `max_wrench_resistance` is made again too: such contacts resist a push only with large forces, and slide.
+/// When no attempt is within every limit, the kept one is the least beyond the crossing and piece limits
+/// (which the strict test fails at once), and among attempts within those, the least beyond the wrench one.
 struct RetryOptions {
   int max_attempts = 3;                 ///< 1: no retries
   double max_self_penetration = 0.005;  ///< m
@@ -78,6 +80,18 @@ struct RetryOptions {
       0.002;  ///< m: a hand this deep in the pieces pushes the object out as it closes
   double max_wrench_resistance =
       1.3;  ///< of WrenchResistanceTerm's energy; 0: not checked (docs/SYNTHESIS.md)
+};
+
+/// How far one attempt breaks the retry limits: whether it is beyond a limit the strict test fails at once
+/// (crossed fingers, a sunk pre-grasp), and its largest ratio of a measure to its limit. Attempts rank by
+/// the first, then by the ratio; an attempt within every limit ends the retries.
+struct RetryScore {
+  bool beyond_hard_limits = false;
+  double ratio = 0.0;
+  bool within() const { return !beyond_hard_limits && ratio <= 1.0; }
+  bool operator<(const RetryScore& other) const {
+    return beyond_hard_limits != other.beyond_hard_limits ? !beyond_hard_limits : ratio < other.ratio;
+  }
 };
 
 struct SynthesisOptions {
