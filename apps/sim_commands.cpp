@@ -4,6 +4,7 @@
 #include <chrono>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include <tbb/info.h>
@@ -203,8 +204,13 @@ void add_sim_commands(CLI::App& app) {
     options.view_width = options.view_height = r->size;
     options.after = r->after;
     GraspResult result;
+    // The grasp's own closing poses, as `validate` reads them (strict closes along them).
+    std::optional<ControllerTargets> poses;
+    if (grasps.q_pregrasp.rows() > 0)
+      poses = ControllerTargets{grasps.q_pregrasp.row(r->index).transpose(),
+                                grasps.q_squeeze.row(r->index).transpose()};
     const Image image = render_grasp(hand, object, protocol, grasps.q.row(r->index).transpose(), options,
-                                     r->after ? &result : nullptr);
+                                     r->after ? &result : nullptr, poses ? &*poses : nullptr);
     write_png(r->out, image);
     std::cout << "render: grasp " << r->index << " -> " << r->out << " (" << image.width << " x "
               << image.height << ")";

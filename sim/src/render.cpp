@@ -47,7 +47,8 @@ void set_state(const SimScene& scene, mjData* d, const Eigen::VectorXd& q_world,
 bool rendering_available() { return true; }
 
 Image render_grasp(const HandModel& hand, const SimObject& object, const Protocol& protocol,
-                   const Eigen::VectorXd& q_full, const RenderOptions& options, GraspResult* result) {
+                   const Eigen::VectorXd& q_full, const RenderOptions& options, GraspResult* result,
+                   const ControllerTargets* poses) {
   require_input(!options.views.empty(), "render: no views");
   require_input(options.view_width > 0 && options.view_height > 0 && options.view_width <= 4096 &&
                     options.view_height <= 4096,
@@ -68,7 +69,7 @@ Image render_grasp(const HandModel& hand, const SimObject& object, const Protoco
   };
   std::vector<State> states = {{q_full, Eigen::Vector3d::Zero(), Eigen::Vector4d(1, 0, 0, 0)}};
   if (options.after || result) {
-    const FinalState final = simulate_grasp(scene, data, q_full);
+    const FinalState final = simulate_grasp(scene, data, q_full, {}, poses);
     if (result) *result = final.result;
     if (options.after) states.push_back({final.q_world, final.p_WO, final.quat_WO});
   }

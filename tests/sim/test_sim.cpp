@@ -5,6 +5,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -23,6 +24,7 @@
 #include "dexsynth/sim/closing.h"
 #include "dexsynth/sim/collision.h"
 #include "dexsynth/sim/fast_paths.h"
+#include "dexsynth/sim/render.h"
 #include "dexsynth/sim/validator.h"
 #include "sim_fixtures.h"
 #include "test_support.h"
@@ -297,6 +299,40 @@ TEST_F(DemoHandSim, GraspClosingPosesDriveStrictOnly) {
   moved[0] += 0.01;
   const ControllerTargets bad{moved, q_open};
   EXPECT_THROW(validate_grasp(strict, strict_data, q, {}, &bad), InputError);
+}
+
+// The picture after the test shows the test `validate` runs: with the grasp's own closing poses, the
+// result render_grasp returns is validate_grasp's with the same poses, bit for bit, and without them the
+// controller's (the open poses above let the object fall out; without them the hand closes on it).
+TEST_F(DemoHandSim, RenderingAfterTheTestRunsTheGraspsOwnClosingPoses) {
+  if (!rendering_available()) GTEST_SKIP() << "built without rendering";
+  const EnclosedObject item = enclosed_objects()[0];
+  const SimScene strict = SimScene::build(*hand_, item.object, Protocol::strict());
+  const Eigen::VectorXd q = testing::demo_enclosing_grasp(strict, item.p_HC);
+  Eigen::VectorXd q_open = testing::demo_open_configuration(*hand_, item.p_HC);
+  q_open.head<6>() = q.head<6>();
+  const ControllerTargets open_poses{q_open, q_open};
+  SimData data(strict);
+  const GraspResult validated_posed = validate_grasp(strict, data, q, {}, &open_poses);
+  const GraspResult validated_plain = validate_grasp(strict, data, q);
+  RenderOptions options;
+  options.view_width = options.view_height = 16;
+  options.views = {{150.0, -25.0}};
+  options.after = true;
+  GraspResult rendered_posed, rendered_plain;
+  render_grasp(*hand_, item.object, Protocol::strict(), q, options, &rendered_posed, &open_poses);
+  render_grasp(*hand_, item.object, Protocol::strict(), q, options, &rendered_plain);
+  // Bitwise, NaN (a direction strict did not reach) equal to NaN.
+  const auto same = [](const std::vector<double>& a, const std::vector<double>& b) {
+    return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](double x, double y) {
+             return x == y || (std::isnan(x) && std::isnan(y));
+           });
+  };
+  EXPECT_EQ(rendered_posed.success, validated_posed.success);
+  EXPECT_TRUE(same(rendered_posed.displacement, validated_posed.displacement));
+  EXPECT_EQ(rendered_posed.q_inner, q_open);
+  EXPECT_TRUE(same(rendered_plain.displacement, validated_plain.displacement));
+  EXPECT_NE(rendered_plain.success, rendered_posed.success) << describe(rendered_plain);
 }
 
 TEST_F(DemoHandSim, BatchesAreDeterministicWhateverTheThreadCount) {

@@ -35,11 +35,12 @@ bool rendering_available();
 
 /// Renders the grasp q_full (object frame = world): one row with one tile per view, and with `after`
 /// a second row after running `protocol`'s test on it (the object where the test left it; the test's
-/// result is returned in `result` when non-null). Throws InputError when rendering is not available or
-/// the offscreen context cannot be made.
+/// result is returned in `result` when non-null). `poses` are the grasp's own pre-grasp and squeeze, as
+/// validate_grasp takes them, so that the picture shows the test `validate` runs. Throws InputError when
+/// rendering is not available or the offscreen context cannot be made.
 Image render_grasp(const HandModel& hand, const SimObject& object, const Protocol& protocol,
                    const Eigen::VectorXd& q_full, const RenderOptions& options = {},
-                   GraspResult* result = nullptr);
+                   GraspResult* result = nullptr, const ControllerTargets* poses = nullptr);
 
 /// Writes an RGB PNG (libpng). Throws InputError when the file cannot be written.
 void write_png(const std::filesystem::path& path, const Image& image);
