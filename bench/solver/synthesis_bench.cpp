@@ -23,7 +23,7 @@ double median(std::vector<double> values) {
 void run(benchmark::State& state, const std::string& hand_path, RefinementSolver solver,
          const std::string& algorithm, int explore_steps, bool link_penetration = false,
          IpoptLinearSolver linear_solver = IpoptLinearSolver::kDenseLdl, int threads = 1,
-         double wrench_resistance = 0.0) {
+         double wrench_resistance = 0.0, double retry_wrench = RetryOptions{}.max_wrench_resistance) {
   const AppleScene& s = scene(hand_path);
   SynthesisOptions options;
   options.num_grasps = 16;
@@ -34,7 +34,9 @@ void run(benchmark::State& state, const std::string& hand_path, RefinementSolver
   options.explorer.steps = explore_steps;
   options.link_penetration = link_penetration;
   options.weights.wrench_resistance = wrench_resistance;  // explicit: the rows compare with and without
+  options.retry.max_wrench_resistance = retry_wrench;
   std::vector<double> energy, distance, penetration, polish_ms, iterations;
+  double attempts = 0.0;
   std::uint64_t seed = 0;
   for (auto _ : state) {
     options.seed = seed++;
@@ -45,9 +47,11 @@ void run(benchmark::State& state, const std::string& hand_path, RefinementSolver
       penetration.push_back(1000 * grasp.max_penetration);
       polish_ms.push_back(1000 * grasp.summary.cpu_seconds);
       iterations.push_back(grasp.summary.iterations);
+      attempts += grasp.attempts;
     }
   }
   state.counters["grasps_per_s"] = benchmark::Counter(16.0 * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["attempts_per_grasp"] = attempts / std::max<double>(1.0, static_cast<double>(energy.size()));
   state.counters["median_energy"] = median(energy);
   state.counters["median_contact_mm"] = median(distance);
   state.counters["median_penetration_mm"] = median(penetration);
@@ -68,6 +72,10 @@ BENCHMARK_CAPTURE(run, allegro_slsqp_link_penetration, kAllegro, RefinementSolve
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, allegro_slsqp_link_penetration_wrench, kAllegro, RefinementSolver::kNlopt, "LD_SLSQP",
                   200, true, IpoptLinearSolver::kDenseLdl, 1, 10.0)
+    ->Unit(benchmark::kMillisecond);
+// The defaults without the wrench retry (--retry-wrench 0): what the retry costs.
+BENCHMARK_CAPTURE(run, allegro_slsqp_link_penetration_wrench_no_wrench_retry, kAllegro,
+                  RefinementSolver::kNlopt, "LD_SLSQP", 200, true, IpoptLinearSolver::kDenseLdl, 1, 10.0, 0.0)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, allegro_lbfgs, kAllegro, RefinementSolver::kNlopt, "LD_LBFGS", 200)
     ->Unit(benchmark::kMillisecond);
@@ -117,6 +125,9 @@ BENCHMARK_CAPTURE(run, leap_slsqp_link_penetration, "leap_hand/leap_hand_right.u
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_slsqp_link_penetration_wrench, "leap_hand/leap_hand_right.urdf",
                   RefinementSolver::kNlopt, "LD_SLSQP", 200, true, IpoptLinearSolver::kDenseLdl, 1, 10.0)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, leap_slsqp_link_penetration_wrench_no_wrench_retry, "leap_hand/leap_hand_right.urdf",
+                  RefinementSolver::kNlopt, "LD_SLSQP", 200, true, IpoptLinearSolver::kDenseLdl, 1, 10.0, 0.0)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, leap_ipopt, "leap_hand/leap_hand_right.urdf", RefinementSolver::kIpopt, "", 200)
     ->Unit(benchmark::kMillisecond)
