@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 
 #include <gtest/gtest.h>
 
@@ -125,6 +126,36 @@ double deepest_crossing(const HandModel& hand, const ObjectField& field, const S
   return deepest;
 }
 
+// The grasps of `retried` (made with retries) against `once` (the same seeds, one attempt): a grasp kept at
+// its first attempt is the same bits and within `limit` by `measure`; a grasp made again was beyond it at
+// its first attempt, and is within it now or made every attempt, and is no worse than its first. Returns
+// how many were made again.
+int expect_made_again_only_beyond_the_limit(const SynthesisResult& once, const SynthesisResult& retried,
+                                            int max_attempts, double limit,
+                                            const std::function<double(const SynthesizedGrasp&)>& measure) {
+  int made_again = 0;
+  for (size_t i = 0; i < once.grasps.size(); ++i) {
+    const SynthesizedGrasp& first = once.grasps[i];
+    const SynthesizedGrasp& kept = retried.grasps[i];
+    EXPECT_EQ(first.attempts, 1);
+    EXPECT_EQ(kept.seed, first.seed);
+    const double first_value = measure(first);
+    if (kept.attempts == 1) {
+      EXPECT_EQ(kept.q_full, first.q_full) << "grasp " << i;
+      EXPECT_LE(first_value, limit) << "grasp " << i;
+      continue;
+    }
+    ++made_again;
+    EXPECT_GT(first_value, limit) << "grasp " << i << " was made again within the limit";
+    const double kept_value = measure(kept);
+    EXPECT_TRUE(kept_value <= limit || kept.attempts == max_attempts) << "grasp " << i;
+    EXPECT_LE(kept_value, first_value) << "grasp " << i;
+    EXPECT_EQ(kept.attempt == 0, kept.q_full == first.q_full) << "grasp " << i;
+  }
+  EXPECT_GT(made_again, 0) << "no grasp of this set needed another attempt: the test tests nothing";
+  return made_again;
+}
+
 // A grasp that ends with crossed fingers is made again from a fresh start: the grasps made at the first
 // attempt are those of a run without retries, bit for bit, and every retried grasp was crossed at its first
 // attempt and is uncrossed now, or is the least crossed of all its attempts (LEAP on the ContactDB apple,
@@ -140,27 +171,9 @@ TEST(Synthesis, GraspsWithCrossedFingersAreMadeAgain) {
   options.retry.max_self_penetration = 0.002;  // below the default 5 mm, so that a dozen grasps retry some
   options.retry.max_wrench_resistance = 0.0;   // the crossing alone decides
   const SynthesisResult retried = synthesize(hand, apple.object, options);
-  const double limit = options.retry.max_self_penetration;
-  int made_again = 0;
-  for (int i = 0; i < options.num_grasps; ++i) {
-    const SynthesizedGrasp& first = once.grasps[i];
-    const SynthesizedGrasp& kept = retried.grasps[i];
-    EXPECT_EQ(first.attempts, 1);
-    EXPECT_EQ(kept.seed, first.seed);
-    const double first_depth = deepest_crossing(hand, apple.field, first);
-    if (kept.attempts == 1) {
-      EXPECT_EQ(kept.q_full, first.q_full) << "grasp " << i;
-      EXPECT_LE(first_depth, limit) << "grasp " << i;
-      continue;
-    }
-    ++made_again;
-    EXPECT_GT(first_depth, limit) << "grasp " << i << " was made again without crossed fingers";
-    const double kept_depth = deepest_crossing(hand, apple.field, kept);
-    EXPECT_TRUE(kept_depth <= limit || kept.attempts == 3) << "grasp " << i;
-    EXPECT_LE(kept_depth, first_depth) << "grasp " << i;
-    EXPECT_EQ(kept.attempt == 0, kept.q_full == first.q_full) << "grasp " << i;
-  }
-  EXPECT_GT(made_again, 0) << "no grasp of this set needed another attempt: the test tests nothing";
+  expect_made_again_only_beyond_the_limit(
+      once, retried, options.retry.max_attempts, options.retry.max_self_penetration,
+      [&](const SynthesizedGrasp& grasp) { return deepest_crossing(hand, apple.field, grasp); });
   options.retry.max_attempts = 0;
   EXPECT_THROW(synthesize(hand, apple.object, options), InputError);
 }
@@ -193,24 +206,9 @@ TEST(Synthesis, GraspsThatResistPushesOnlyWithLargeForcesAreMadeAgain) {
   options.retry.max_wrench_resistance = 1.0;
   const SynthesisResult retried = synthesize(hand, apple.object, options);
   const ContactCandidates candidates = synthesis_contact_candidates(hand, options);
-  const double limit = options.retry.max_wrench_resistance;
-  int made_again = 0;
-  for (int i = 0; i < options.num_grasps; ++i) {
-    const SynthesizedGrasp& first = once.grasps[i];
-    const SynthesizedGrasp& kept = retried.grasps[i];
-    const double first_energy = wrench_energy(hand, apple.field, candidates, first);
-    if (kept.attempts == 1) {
-      EXPECT_EQ(kept.q_full, first.q_full) << "grasp " << i;
-      EXPECT_LE(first_energy, limit) << "grasp " << i;
-      continue;
-    }
-    ++made_again;
-    EXPECT_GT(first_energy, limit) << "grasp " << i << " was made again within the limit";
-    const double kept_energy = wrench_energy(hand, apple.field, candidates, kept);
-    EXPECT_TRUE(kept_energy <= limit || kept.attempts == 3) << "grasp " << i;
-    EXPECT_LE(kept_energy, first_energy) << "grasp " << i;
-  }
-  EXPECT_GT(made_again, 0) << "no grasp of this set needed another attempt: the test tests nothing";
+  const int made_again = expect_made_again_only_beyond_the_limit(
+      once, retried, options.retry.max_attempts, options.retry.max_wrench_resistance,
+      [&](const SynthesizedGrasp& grasp) { return wrench_energy(hand, apple.field, candidates, grasp); });
   EXPECT_LT(made_again, options.num_grasps) << "every grasp was made again: the limit tests nothing";
   // Without the term in the energy there is nothing to check.
   options.weights.wrench_resistance = 0.0;
