@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "dexsynth/core/error.h"
+#include "dexsynth/energies/friction_cone.h"
 #include "dexsynth/energies/nonnegative_least_squares.h"
 
 namespace dexsynth {
@@ -98,7 +99,7 @@ WrenchResistanceTerm::WrenchResistanceTerm(const Options& options) : options_(op
 
 void WrenchResistanceTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::VectorXd> r,
                                     Eigen::Ref<Eigen::MatrixXd>* jacobian) const {
-  constexpr int kEdges = 6;  // d = +x, -x, +y, -y, +z, -z
+  constexpr int kEdges = kFrictionConeEdges;
   const Eigen::Vector3d com = input.object.centre_of_mass();
   const double inverse_scale = 1.0 / input.object.length_scale();
   const double mu = options_.friction;
@@ -126,11 +127,7 @@ void WrenchResistanceTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Ve
       dc_dq[i] = -(Eigen::Matrix3d::Identity() - c * c.transpose()) * hessian / gradient_norm * J_WC;
       darm_dq[i] = J_WC * inverse_scale;
     }
-    for (int e = 0; e < kEdges; ++e) {
-      const Eigen::Vector3d d = (e % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector3d::Unit(e / 2);
-      const Eigen::Vector3d edge = c + mu * (d - c.dot(d) * c);
-      G.col(kEdges * i + e) << edge, arms[i].cross(edge);
-    }
+    set_friction_cone_wrenches(G, i, c, arms[i], mu);
   }
   // dW_j (6 x columns, stacked) of the columns some target's forces use, made when first needed.
   Eigen::MatrixXd dW(jacobian ? 6 * m : 0, columns);
@@ -138,7 +135,7 @@ void WrenchResistanceTerm::evaluate(const TermInput& input, Eigen::Ref<Eigen::Ve
   const auto column_jacobian = [&](int j) {
     if (!have_dW[j]) {
       const int i = j / kEdges, e = j % kEdges;
-      const Eigen::Vector3d d = (e % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector3d::Unit(e / 2);
+      const Eigen::Vector3d d = friction_cone_direction(e);
       const Eigen::Vector3d& c = normals[i];
       const Eigen::Vector3d edge = G.col(j).head<3>();
       const Eigen::Matrix3d dedge_dc =

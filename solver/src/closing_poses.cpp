@@ -6,7 +6,7 @@
 #include <Eigen/Cholesky>
 
 #include "dexsynth/core/error.h"
-#include "dexsynth/energies/nonnegative_least_squares.h"
+#include "dexsynth/energies/friction_cone.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
 
 namespace dexsynth {
@@ -15,7 +15,7 @@ std::vector<Eigen::Vector3d> balanced_squeeze_forces(const std::vector<Eigen::Ve
                                                      const std::vector<Eigen::Vector3d>& inward_W,
                                                      const Eigen::Vector3d& centre_W, double length_scale,
                                                      double normal_force, double friction) {
-  constexpr int kEdges = 6;  // the wrench term's cone edges: c + mu (d - (c.d) c), d = +-x, +-y, +-z
+  constexpr int kEdges = kFrictionConeEdges;
   const int n = static_cast<int>(p_W.size());
   const double inverse_scale = 1.0 / length_scale;
   WrenchMatrix G(6, kEdges * n);
@@ -25,11 +25,7 @@ std::vector<Eigen::Vector3d> balanced_squeeze_forces(const std::vector<Eigen::Ve
     const Eigen::Vector3d arm = (p_W[i] - centre_W) * inverse_scale;
     base.head<3>() += normal_force * c;
     base.tail<3>() += normal_force * arm.cross(c);
-    for (int e = 0; e < kEdges; ++e) {
-      const Eigen::Vector3d d = (e % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector3d::Unit(e / 2);
-      const Eigen::Vector3d edge = c + friction * (d - c.dot(d) * c);
-      G.col(kEdges * i + e) << edge, arm.cross(edge);
-    }
+    set_friction_cone_wrenches(G, i, c, arm, friction);
   }
   // A small price on the extra force (10 N costs as much as 0.3 N left unbalanced).
   const NonnegativeLeastSquaresResult extra = solve_nonnegative_least_squares(G, -base, 1e-3);
