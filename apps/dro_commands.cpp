@@ -235,8 +235,9 @@ void add_refine_command(CLI::App& app) {
     require_writable_output(args->out, "--out");
     const LoadedInputs loaded = load_inputs(hand, args->in, args->object_cloud);
     require_input(!loaded.inputs.empty(), "--in '" + args->in + "': holds no inputs");
-    const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
-                                                         {}, args->synthesis.solid_with_pieces());
+    SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed, {},
+                                                   args->synthesis.solid_with_pieces());
+    if (args->tabletop) target.prepare_retries(hand, options.synthesis);  // its grasps are synthesised
 
     dro::RefineResult result;
     std::vector<int> input_index;

@@ -58,8 +58,9 @@ void add_generate_command(CLI::App& app) {
     options.num_grasps = args->num_grasps;
     options.seed = args->seed;
     // An unwritable output failed above, before any file was read, not after the run.
-    const SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed,
-                                                         {}, args->synthesis.solid_with_pieces());
+    SynthesisTarget target = load_synthesis_target(args->object, args->synthesis.distance, args->seed, {},
+                                                   args->synthesis.solid_with_pieces());
+    target.prepare_retries(hand, options);
 
     double network_seconds = 0.0;
     if (starts) {

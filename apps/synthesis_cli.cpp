@@ -177,6 +177,20 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
                    "again, since its contacts resist a push only with large forces; 0: not checked (the "
                    "earlier behaviour)")
       ->capture_default_str();
+  command
+      ->add_option("--retry-pregrasp", args.retry_pregrasp,
+                   "With --attempts: a pre-grasp sunk or crossed beyond the limits first opens further, its "
+                   "contacts in steps of --pregrasp-distance off the surface up to this far (m), before the "
+                   "grasp is made again, e.g. 0.02; 0: never")
+      ->capture_default_str();
+  command
+      ->add_option(
+          "--retry-check", args.retry_check,
+          "With --attempts: what measures crossed fingers and a sunk pre-grasp: the simulator "
+          "(MuJoCo's own depths in the strict test's scene, as the test measures them) or probes (48 "
+          "points per link against the links' and the pieces' hulls; the earlier behaviour)")
+      ->check(CLI::IsMember({"simulator", "probes"}))
+      ->capture_default_str();
 }
 
 SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const SynthesisOptions& defaults) {
@@ -224,6 +238,10 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
                 "--retry-wrench: " + std::to_string(args.retry_wrench) + " must be >= 0 (0: not checked)");
   options.retry.max_piece_penetration = args.retry_piece_depth;
   options.retry.max_wrench_resistance = args.retry_wrench;
+  require_usage(std::isfinite(args.retry_pregrasp) && args.retry_pregrasp >= 0 && args.retry_pregrasp <= 0.1,
+                "--retry-pregrasp: " + std::to_string(args.retry_pregrasp) + " must be within [0, 0.1] m");
+  options.retry.max_pregrasp_distance = args.retry_pregrasp;
+  options.retry.simulator_depths = args.retry_check == "simulator";
   if (args.solver == "ipopt") {
     options.solver = RefinementSolver::kIpopt;
   } else if (args.solver == "explore-only") {

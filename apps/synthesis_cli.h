@@ -25,6 +25,8 @@ struct SynthesisArgs {
   int attempts = RetryOptions{}.max_attempts;
   double retry_piece_depth = RetryOptions{}.max_piece_penetration;
   double retry_wrench = RetryOptions{}.max_wrench_resistance;
+  double retry_pregrasp = RetryOptions{}.max_pregrasp_distance;
+  std::string retry_check = "simulator";
   std::vector<std::string> ipopt_options, nlopt_options, weights;
 
   /// --solid mesh+pieces: grasps made against the mesh united with its convex pieces.

@@ -134,6 +134,7 @@ BuildReport build_dataset(const BuildOptions& options, const fs::path& directory
       target =
           load_synthesis_target(object.source, options.distance, seed,
                                 directory / "cache" / (object.name + ".grid"), options.solid_with_pieces);
+      target->prepare_retries(hand, options.synthesis);
     } catch (const std::exception& error) {
       const std::string reason = error.what();
       run_folder::log(log_file, "object " + object.name + " ('" + object.source + "') skipped: " + reason);

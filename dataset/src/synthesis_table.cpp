@@ -5,8 +5,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <tbb/enumerable_thread_specific.h>
+
 #include "dexsynth/core/error.h"
 #include "dexsynth/kinematics/hand_model.h"
+#include "dexsynth/sim/protocol.h"
+#include "dexsynth/sim/scene.h"
+#include "dexsynth/sim/sim_object.h"
+#include "dexsynth/sim/validator.h"
 
 namespace dexsynth {
 
@@ -118,6 +124,39 @@ SynthesisTarget load_synthesis_target(const std::string& source, const std::stri
   Random surface_random(seed ^ 0x5eed5eedULL);
   target.surface = target.model->sample_surface(4096, surface_random);
   return target;
+}
+
+struct SimulatedPenetrationCheck::State {
+  SimScene scene;
+  tbb::enumerable_thread_specific<std::unique_ptr<SimData>> data;  // one mjData per thread
+};
+
+SimulatedPenetrationCheck::SimulatedPenetrationCheck(const HandModel& hand, const ObjectModel& object)
+    : state_(new State{SimScene::build(hand, sim_object_from_model(object), Protocol::strict()), {}}) {}
+
+SimulatedPenetrationCheck::~SimulatedPenetrationCheck() = default;
+
+SimulatedDepths SimulatedPenetrationCheck::depths(const Eigen::VectorXd& q_full) const {
+  std::unique_ptr<SimData>& data = state_->data.local();
+  if (!data) data = std::make_unique<SimData>(state_->scene);
+  const PenetrationDepths depths = penetration_depths(state_->scene, *data, q_full);
+  return {depths.object, depths.self};
+}
+
+std::shared_ptr<const SimulatedPenetrationCheck> retry_check(const HandModel& hand, const ObjectModel& object,
+                                                             const SynthesisOptions& options) {
+  if (!options.retry.simulator_depths || options.retry.max_attempts <= 1) return nullptr;
+  return std::make_shared<const SimulatedPenetrationCheck>(hand, object);
+}
+
+std::function<SimulatedDepths(const Eigen::VectorXd&)> depths_function(
+    std::shared_ptr<const SimulatedPenetrationCheck> check) {
+  if (!check) return nullptr;
+  return [check](const Eigen::VectorXd& q_full) { return check->depths(q_full); };
+}
+
+SynthesisObject SynthesisTarget::view() const {
+  return {*field, surface, &model->convex_pieces().pieces, depths_function(simulator)};
 }
 
 }  // namespace dexsynth

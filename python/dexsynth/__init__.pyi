@@ -646,7 +646,9 @@ class RetryOptions:
     max_self_penetration: float  # default 0.005
     max_piece_penetration: float  # default 0.002
     max_wrench_resistance: float  # default 1.3
-    def __init__(self, *, max_attempts: int = ..., max_self_penetration: float = ..., max_piece_penetration: float = ..., max_wrench_resistance: float = ...) -> None: ...
+    max_pregrasp_distance: float  # default 0.0
+    simulator_depths: bool  # default True
+    def __init__(self, *, max_attempts: int = ..., max_self_penetration: float = ..., max_piece_penetration: float = ..., max_wrench_resistance: float = ..., max_pregrasp_distance: float = ..., simulator_depths: bool = ...) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...
 
 class SolveSummary:
@@ -869,7 +871,7 @@ def refine(hand: Hand, object: Object, *, q: object = None, matrices: object = N
     ...
 
 def synthesize(hand: Hand, object: Object, options: object = None, **kwargs: Any) -> SynthesisResult:
-    """Synthesises options.num_grasps grasps (initialiser, annealed exploration, polish). Keyword arguments are SynthesisOptions fields (num_grasps, seed, solver, weights, explorer, ipopt, nlopt, palm, table, link_penetration, initial_q_full, threads, ...), applied over `options`. Raises ValueError for bad options. Releases the GIL."""
+    """Synthesises options.num_grasps grasps (initialiser, annealed exploration, polish). Keyword arguments are SynthesisOptions fields (num_grasps, seed, solver, weights, explorer, ipopt, nlopt, palm, table, link_penetration, retry, initial_q_full, threads, ...), applied over `options`; the retries check MuJoCo's own depths of the hand as `dexsynth generate` does (retry.simulator_depths). Raises ValueError for bad options. Releases the GIL."""
     ...
 
 def tabletop(hand: Hand, object: Object, *, q: object = None, matrices: object = None, object_points: object = None, points: object = None, rows: object = None, options: object = None, **kwargs: Any) -> TabletopResult:

@@ -166,6 +166,8 @@ void register_options(py::module_& m) {
   field(retry, "max_self_penetration", &RetryOptions::max_self_penetration);
   field(retry, "max_piece_penetration", &RetryOptions::max_piece_penetration);
   field(retry, "max_wrench_resistance", &RetryOptions::max_wrench_resistance);
+  field(retry, "max_pregrasp_distance", &RetryOptions::max_pregrasp_distance);
+  field(retry, "simulator_depths", &RetryOptions::simulator_depths);
   auto explorer = options_class<ExplorerOptions>(m, "ExplorerOptions", "The annealing explorer's options.");
   field(explorer, "steps", &ExplorerOptions::steps);
   field(explorer, "step_size", &ExplorerOptions::step_size);

@@ -105,12 +105,16 @@ void register_synthesis(py::module_& m) {
       [](const HandModel& hand, const PyObject& object, py::object options, py::kwargs kwargs) {
         const SynthesisOptions parsed = options_from<SynthesisOptions>(options, kwargs, "synthesize");
         py::gil_scoped_release release;
-        return synthesize(hand, object.target.view(), parsed);
+        SynthesisObject view = object.target.view();
+        view.simulated_depths = depths_function(retry_check(hand, *object.target.model, parsed));
+        return synthesize(hand, view, parsed);
       },
       py::arg("hand"), py::arg("object"), py::arg("options") = py::none(),
       "Synthesises options.num_grasps grasps (initialiser, annealed exploration, polish). Keyword "
       "arguments are SynthesisOptions fields (num_grasps, seed, solver, weights, explorer, ipopt, nlopt, "
-      "palm, table, link_penetration, initial_q_full, threads, ...), applied over `options`. Raises "
+      "palm, table, link_penetration, retry, initial_q_full, threads, ...), applied over `options`; the "
+      "retries "
+      "check MuJoCo's own depths of the hand as `dexsynth generate` does (retry.simulator_depths). Raises "
       "ValueError for bad options. Releases the GIL.");
 }
 

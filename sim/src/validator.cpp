@@ -75,15 +75,11 @@ class Run {
     for (int k = 0; k < 3; ++k) f[k] = magnitude * direction[k];
   }
 
-  // Deepest hand-object penetration at the current qpos, m (>= 0).
   // Deepest hand-object and hand-hand penetrations at the current configuration, m (>= 0).
-  struct Penetration {
-    double object = 0.0, self = 0.0;
-  };
-  Penetration penetration() {
+  PenetrationDepths penetration() {
     mj_kinematics(m_, d_);
     mj_collision(m_, d_);
-    Penetration depth;
+    PenetrationDepths depth;
     for (int k = 0; k < d_->ncon; ++k) {
       const mjContact& c = d_->contact[k];
       if (is_hand_object(c))
@@ -92,6 +88,12 @@ class Run {
         depth.self = std::max(depth.self, -c.dist);
     }
     return depth;
+  }
+
+  PenetrationDepths penetration_at(const Eigen::VectorXd& q_full) {
+    reset();
+    set_configuration(q_full);
+    return penetration();
   }
 
   bool is_hand_object(const mjContact& c) const {
@@ -214,12 +216,8 @@ namespace {
 // Penetration of the grasp and of the opened pose, with the object and (where the hand collides with
 // itself) within the hand; false when either fails the protocol at once.
 bool check_initial_penetration(Run& run, const Protocol& p, const Eigen::VectorXd& q_full, GraspResult& r) {
-  run.reset();
-  run.set_configuration(q_full);
-  const Run::Penetration at_grasp = run.penetration();
-  run.reset();
-  run.set_configuration(r.q_outer);
-  const Run::Penetration at_start = run.penetration();
+  const PenetrationDepths at_grasp = run.penetration_at(q_full);
+  const PenetrationDepths at_start = run.penetration_at(r.q_outer);
   r.grasp_penetration = at_grasp.object;
   r.initial_penetration = at_start.object;
   if (p.hand_self_collision) {
@@ -431,6 +429,13 @@ FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::Vec
   run.collect_warnings(r);
   record_final_state(run, hand, p, q_full, state);
   return state;
+}
+
+PenetrationDepths penetration_depths(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full) {
+  require_input(q_full.size() == scene.hand().num_full(),
+                "configuration: " + std::to_string(q_full.size()) + " values, hand '" + scene.hand().name() +
+                    "' needs " + std::to_string(scene.hand().num_full()));
+  return Run(scene, data.get()).penetration_at(q_full);
 }
 
 GraspResult validate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,

@@ -112,6 +112,10 @@ void check_synthesis_options(const SynthesisOptions& options) {
           std::to_string(options.retry.max_self_penetration) + ", " +
           std::to_string(options.retry.max_piece_penetration) + ", " +
           std::to_string(options.retry.max_wrench_resistance) + ")");
+  require_input(std::isfinite(options.retry.max_pregrasp_distance) &&
+                    options.retry.max_pregrasp_distance >= 0 && options.retry.max_pregrasp_distance <= 0.1,
+                "synthesis: retry.max_pregrasp_distance must be within [0, 0.1] m, got " +
+                    std::to_string(options.retry.max_pregrasp_distance));
   require_input(options.contact_links_per_finger >= 1 && options.contact_links_per_finger <= 3,
                 "synthesis: contact_links_per_finger must be 1, 2 or 3 (got " +
                     std::to_string(options.contact_links_per_finger) + ")");
@@ -267,13 +271,15 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
       options.link_penetration ? std::optional(LinkPenetration::of(hand, object)) : std::nullopt;
   const GraspEnergy energy =
       build_synthesis_energy(hand, object, palm, options, link_penetration ? &*link_penetration : nullptr);
-  // The checks of the retries, on 48 points spread over every link's collision surface: crossed fingers
-  // against the self-penetration term's hulls (the 512-point cloud the energy uses puts too few points on a
-  // fingertip to see two sunk side by side into each other), and the hand sunk into the simulator's convex
-  // pieces (which fill a mug's cavity where the mesh the energy sees is open).
+  // The checks of the retries where the simulator's own depths are not given, on 48 points spread over every
+  // link's collision surface: crossed fingers against the self-penetration term's hulls (the 512-point cloud
+  // the energy uses puts too few points on a fingertip to see two sunk side by side into each other), and the
+  // hand sunk into the simulator's convex pieces (which fill a mug's cavity where the mesh the energy sees is
+  // open).
   const bool retrying = options.retry.max_attempts > 1;
+  const bool probing = retrying && !object.simulated_depths;
   std::vector<LinkPoint> probes;
-  if (retrying) {
+  if (probing) {
     Random probe_random(0);
     for (int link = 0; link < hand.num_links(); ++link)
       if (!hand.link(link).collisions.empty())
@@ -281,15 +287,20 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
           probes.push_back(point);
   }
   std::optional<SelfPenetrationTerm> crossing_check;
-  if (retrying && link_penetration) crossing_check.emplace(*link_penetration->collision, probes);
+  if (probing && link_penetration) crossing_check.emplace(*link_penetration->collision, probes);
   std::vector<LinkHull> piece_hulls;  // in the object's frame, the world of synthesis
-  if (retrying && object.simulated_pieces)
+  if (probing && object.simulated_pieces)
     for (const TriangleMesh& piece : *object.simulated_pieces)
       if (LinkHull hull = half_spaces_of(piece); hull.offsets.size() > 0)
         piece_hulls.push_back(std::move(hull));
   // How far the hand at q breaks the retry limits: the larger of (deepest crossing / its limit) and, with
   // `pieces`, (deepest point inside a piece / its limit); above 1 the attempt is made again.
   const auto violation = [&](const Eigen::VectorXd& q, HandData& data, bool pieces) {
+    if (object.simulated_depths) {  // what the strict test itself measures
+      const SimulatedDepths depths = object.simulated_depths(hand.full_from_independent(q));
+      return std::max(depths.self / options.retry.max_self_penetration,
+                      pieces ? depths.object / options.retry.max_piece_penetration : 0.0);
+    }
     forward_kinematics(hand, data, hand.full_from_independent(q));
     double crossing = 0.0, sunk = 0.0;
     if (crossing_check) {
@@ -403,8 +414,24 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     // The strict test checks crossed fingers at the pre-grasp and the grasp, and the hand sunk into the
     // pieces where it starts, at the pre-grasp (at the grasp the contacts press into them).
     double worst = violation(q, data, false);
-    if (grasp.q_pregrasp.size() > 0)
-      worst = std::max(worst, violation(hand.independent_from_full(grasp.q_pregrasp), data, true));
+    if (grasp.q_pregrasp.size() > 0) {
+      double at_pregrasp = violation(hand.independent_from_full(grasp.q_pregrasp), data, true);
+      // A pre-grasp beyond the limits opens further (RetryOptions::max_pregrasp_distance); the nearest that
+      // is within them, or else the least beyond, is kept.
+      ClosingPoseOptions wider = options.closing_poses;
+      const double step = options.closing_poses.pregrasp_distance;
+      for (int k = 2; at_pregrasp > 1.0 && k * step <= options.retry.max_pregrasp_distance + 1e-12; ++k) {
+        wider.pregrasp_distance = k * step;
+        const Eigen::VectorXd q_pregrasp =
+            closing_poses(hand, object.field, grasp.q_full, contacts, wider).q_pregrasp;
+        const double at_wider = violation(hand.independent_from_full(q_pregrasp), data, true);
+        if (at_wider < at_pregrasp) {
+          grasp.q_pregrasp = q_pregrasp;
+          at_pregrasp = at_wider;
+        }
+      }
+      worst = std::max(worst, at_pregrasp);
+    }
     // What the strict test fails at once comes first: an attempt beyond those limits ranks behind every
     // attempt within them, so a weak but clear grasp is kept before a firm crossed or sunk one.
     if (!(worst <= 1.0)) return RetryScore{true, worst};

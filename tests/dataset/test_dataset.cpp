@@ -13,6 +13,7 @@
 
 #include "dexsynth/core/error.h"
 #include "dexsynth/core/hash.h"
+#include "dexsynth/core/random.h"
 #include "dexsynth/dataset/build.h"
 #include "dexsynth/dataset/dro_export.h"
 #include "dexsynth/dataset/filter.h"
@@ -20,7 +21,9 @@
 #include "dexsynth/dataset/stats.h"
 #include "dexsynth/dataset/synthesis_table.h"
 #include "dexsynth/kinematics/hand_model.h"
+#include "dexsynth/sim/scene.h"
 #include "dexsynth/sim/sim_object.h"
+#include "dexsynth/sim/validator.h"
 #include "support/synthesis_option_fields.h"
 #include "test_support.h"
 
@@ -192,6 +195,40 @@ TEST(ObjectPose, IsTheInverseOfTheBasePoseInTheObjectFrame) {
 }
 
 // A build in chunks gives the grasps of one synthesize() call with the object's seed.
+// The depths synthesis's retries read (SynthesisTarget::prepare_retries) are those of the scene `validate`
+// builds from the same object: equal, bit for bit, at seeded hand placements around it, some of them sunk;
+// without retries, or with the probes asked for, there is no scene.
+TEST(SynthesisTarget, RetriesReadTheDepthsOfTheSceneValidateBuilds) {
+  const HandModel hand = HandModel::from_urdf(testing::demo_hand_urdf());
+  const std::string spec = "box:0.04,0.06,0.04";
+  SynthesisTarget target = load_synthesis_target(spec, "default", 0);
+  SynthesisOptions options;
+  target.prepare_retries(hand, options);
+  const SynthesisObject object = target.view();
+  ASSERT_TRUE(object.simulated_depths);
+  const SimScene scene = SimScene::build(hand, load_sim_object(spec), Protocol::strict());
+  SimData data(scene);
+  Random random(5);
+  int sunk = 0;
+  for (int i = 0; i < 20; ++i) {
+    Eigen::VectorXd q = hand.canonical_full_configuration();
+    for (int k = 0; k < 3; ++k) q[k] = random.uniform(-0.06, 0.06);
+    const SimulatedDepths depths = object.simulated_depths(q);
+    const PenetrationDepths expected = penetration_depths(scene, data, q);
+    EXPECT_EQ(depths.object, expected.object) << "placement " << i;
+    EXPECT_EQ(depths.self, expected.self) << "placement " << i;
+    sunk += depths.object > 0.0;
+  }
+  EXPECT_GT(sunk, 0) << "no placement sinks the hand: the comparison tests nothing";
+  options.retry.simulator_depths = false;
+  target.prepare_retries(hand, options);
+  EXPECT_FALSE(target.view().simulated_depths);
+  options.retry.simulator_depths = true;
+  options.retry.max_attempts = 1;
+  target.prepare_retries(hand, options);
+  EXPECT_FALSE(target.view().simulated_depths);
+}
+
 TEST(Build, ChunksReproduceOneDirectSynthesisAndResumeWithoutDuplicates) {
   const fs::path folder = scratch("build");
   BuildOptions options;

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "dexsynth/core/error.h"
 #include "dexsynth/core/random.h"
 #include "dexsynth/energies/hand_collision.h"
 #include "dexsynth/kinematics/forward_kinematics.h"
@@ -46,28 +47,45 @@ double deepest_cloud_point_in_other_links(const HandModel& hand, const HandColli
   return deepest;
 }
 
-TEST(StrictSelfPenetration, CrossedFingersFailAtOnceAndAnOpenHandDoesNot) {
-  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[1].second);  // Allegro right
-  const HandCollisionModel collision(hand);
-  // The object far away: nothing of the hand touches it, so only the hand's own overlap can fail at once.
-  SimObject far = testing::box_object({0.02, 0.02, 0.02});
-  far.convex_pieces[0].vertices.col(0).array() += 5.0;
-  const SimScene scene = SimScene::build(hand, far, Protocol::strict());
-  std::set<std::pair<std::string, std::string>> excluded(scene.excluded_pairs().begin(),
-                                                         scene.excluded_pairs().end());
-  // A seeded random pose of the fingers whose links overlap by more than 1.3 cm (a point can lie no deeper
-  // in a hull than its inradius: about 1 cm for a finger link, more for the palm).
-  Random random(7);
-  const Eigen::VectorXd lower = hand.independent_lower(), upper = hand.independent_upper();
+// Allegro right in the strict scene with a box 5 m away, so that only the hand's own overlap can count, and
+// a seeded random pose of its fingers whose links overlap by more than 1.3 cm by the independent measure (a
+// point can lie no deeper in a hull than its inradius: about 1 cm for a finger link, more for the palm).
+struct CrossedAllegro {
+  HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[1].second);
+  HandCollisionModel collision{hand};
+  SimScene scene = SimScene::build(hand, far_box(), Protocol::strict());
+  std::set<std::pair<std::string, std::string>> excluded{scene.excluded_pairs().begin(),
+                                                         scene.excluded_pairs().end()};
   Eigen::VectorXd crossed;
   double overlap = 0.0;
-  for (int attempt = 0; attempt < 2000 && crossed.size() == 0; ++attempt) {
-    Eigen::VectorXd q = Eigen::VectorXd::Zero(hand.num_independent());
-    for (int k = HandModel::kNumVirtual; k < q.size(); ++k) q[k] = random.uniform(lower[k], upper[k]);
-    const Eigen::VectorXd q_full = hand.full_from_independent(q);
-    overlap = deepest_cloud_point_in_other_links(hand, collision, excluded, q_full);
-    if (overlap > 0.013) crossed = q_full;
+
+  CrossedAllegro() {
+    Random random(7);
+    const Eigen::VectorXd lower = hand.independent_lower(), upper = hand.independent_upper();
+    for (int attempt = 0; attempt < 2000 && crossed.size() == 0; ++attempt) {
+      Eigen::VectorXd q = Eigen::VectorXd::Zero(hand.num_independent());
+      for (int k = HandModel::kNumVirtual; k < q.size(); ++k) q[k] = random.uniform(lower[k], upper[k]);
+      const Eigen::VectorXd q_full = hand.full_from_independent(q);
+      overlap = deepest_cloud_point_in_other_links(hand, collision, excluded, q_full);
+      if (overlap > 0.013) crossed = q_full;
+    }
   }
+  static SimObject far_box() {
+    SimObject far = testing::box_object({0.02, 0.02, 0.02});
+    far.convex_pieces[0].vertices.col(0).array() += 5.0;
+    return far;
+  }
+};
+
+TEST(StrictSelfPenetration, CrossedFingersFailAtOnceAndAnOpenHandDoesNot) {
+  const CrossedAllegro allegro;
+  const HandModel& hand = allegro.hand;
+  const HandCollisionModel& collision = allegro.collision;
+  const SimScene& scene = allegro.scene;
+  const auto& excluded = allegro.excluded;
+  const Eigen::VectorXd& crossed = allegro.crossed;
+  const double overlap = allegro.overlap;
+  const SimObject far = CrossedAllegro::far_box();
   ASSERT_GT(crossed.size(), 0) << "no overlapping pose found";
   SimData data(scene);
   const GraspResult r = validate_grasp(scene, data, crossed);
@@ -87,6 +105,25 @@ TEST(StrictSelfPenetration, CrossedFingersFailAtOnceAndAnOpenHandDoesNot) {
   const GraspResult unmeasured = validate_grasp(paper, paper_data, crossed);
   EXPECT_NE(unmeasured.failure, "self_penetration");
   EXPECT_TRUE(std::isnan(unmeasured.grasp_self_penetration));
+}
+
+// The depths synthesis's retries read (penetration_depths) are the ones the test fails by: at the crossed
+// pose at least the independent overlap and beyond the 1 cm limit, with nothing in the object 5 m away; at
+// the canonical pose neither.
+TEST(StrictSelfPenetration, PenetrationDepthsAreTheOnesTheTestFailsBy) {
+  const CrossedAllegro allegro;
+  ASSERT_GT(allegro.crossed.size(), 0) << "no overlapping pose found";
+  SimData data(allegro.scene);
+  const PenetrationDepths crossed = penetration_depths(allegro.scene, data, allegro.crossed);
+  EXPECT_GE(crossed.self, allegro.overlap);
+  EXPECT_EQ(crossed.object, 0.0);
+  const GraspResult r = validate_grasp(allegro.scene, data, allegro.crossed);
+  EXPECT_EQ(crossed.self, r.grasp_self_penetration);
+  const PenetrationDepths open =
+      penetration_depths(allegro.scene, data, allegro.hand.canonical_full_configuration());
+  EXPECT_LT(open.self, 0.001);
+  EXPECT_EQ(open.object, 0.0);
+  EXPECT_THROW(penetration_depths(allegro.scene, data, Eigen::VectorXd::Zero(3)), InputError);
 }
 
 }  // namespace

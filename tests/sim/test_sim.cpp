@@ -378,6 +378,24 @@ TEST_F(DemoHandSim, DeepInitialPenetrationIsFlaggedAndFailsStrict) {
   }
 }
 
+// The depth the strict test reads before closing, in closed form: the open demo hand's palm (its front face
+// at x = 0.015 in the hand frame, 9 x 10 cm) pushed d into the face of a 4 x 6 x 4 cm box, whose face it
+// covers, with the fingers above and the thumb below the box: the depth is d, and a gap reads 0.
+TEST_F(DemoHandSim, PenetrationDepthOfThePalmInABoxIsHowFarItWasPushedIn) {
+  const Eigen::Vector3d half(0.02, 0.03, 0.02);
+  const SimScene scene = SimScene::build(*hand_, testing::box_object(2 * half), Protocol::strict());
+  SimData data(scene);
+  for (double d : {-0.002, 0.001, 0.003, 0.008}) {
+    const Eigen::VectorXd q =
+        testing::demo_open_configuration(*hand_, Eigen::Vector3d(0.015 + half.x() - d, 0, 0));
+    const PenetrationDepths depths = penetration_depths(scene, data, q);
+    EXPECT_NEAR(depths.object, std::max(d, 0.0), 1e-6) << "pushed in " << d;
+    EXPECT_EQ(depths.self, 0.0) << "pushed in " << d;
+    SimData other(scene);
+    EXPECT_EQ(validate_grasp(scene, other, q).grasp_penetration, depths.object) << "pushed in " << d;
+  }
+}
+
 // Under strict the hand root is welded to its target: pushed with 2 N and 0.2 N m on the root and on the
 // palm (four times the protocol's largest load on the object, in all) in six directions, with no object to
 // lean on, the root and the palm stay at their poses at the grasp, which dexsynth's FK gives independently of

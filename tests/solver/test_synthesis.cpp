@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <mutex>
 
 #include <gtest/gtest.h>
 
@@ -249,6 +250,102 @@ TEST(Synthesis, GraspsSunkIntoTheSimulatedPiecesAreMadeAgain) {
   const SynthesisResult no_pregrasp =
       synthesize(hand, SynthesisObject{sphere.field, sphere.object.surface, &around}, options);
   for (const SynthesizedGrasp& grasp : no_pregrasp.grasps) EXPECT_EQ(grasp.attempts, 1);
+}
+
+// Where the simulator's own depths are given (SynthesisObject::simulated_depths), the retries read them and
+// not their probes: depths within the limits keep the grasps of a run without retries bit for bit, even
+// inside a 1 m cube piece that the probes would find every pre-grasp deep in; a pre-grasp 3 mm into the
+// object (the limit 2 mm), or a hand crossed by 6 mm (limit 5 mm), is made again every attempt. The depths
+// are asked at each grasp and its pre-grasp (Allegro, the 4 cm sphere).
+TEST(Synthesis, TheSimulatorsDepthsReplaceTheProbes) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const CentredSphere sphere;
+  SynthesisOptions options;
+  options.num_grasps = 4;
+  options.retry.max_wrench_resistance = 0.0;  // the depths alone decide
+  options.retry.max_attempts = 1;
+  const SynthesisResult once = synthesize(hand, sphere.object, options);
+  options.retry.max_attempts = 3;
+  const std::vector<TriangleMesh> around = {Shape::box(Eigen::Vector3d::Constant(1.0)).tessellate()};
+  std::mutex mutex;
+  std::vector<Eigen::VectorXd> asked;
+  const auto made_with = [&](SimulatedDepths depths) {
+    asked.clear();
+    const SynthesisObject object{sphere.field, sphere.object.surface, &around,
+                                 [&, depths](const Eigen::VectorXd& q_full) {
+                                   const std::lock_guard<std::mutex> lock(mutex);
+                                   asked.push_back(q_full);
+                                   return depths;
+                                 }};
+    return synthesize(hand, object, options);
+  };
+  const SynthesisResult within = made_with({0.0019, 0.0049});
+  for (int i = 0; i < options.num_grasps; ++i) {
+    const SynthesizedGrasp& grasp = within.grasps[i];
+    EXPECT_EQ(grasp.attempts, 1) << "grasp " << i;
+    EXPECT_EQ(grasp.q_full, once.grasps[i].q_full) << "grasp " << i;
+    for (const Eigen::VectorXd* pose : {&grasp.q_full, &grasp.q_pregrasp})
+      EXPECT_TRUE(std::find(asked.begin(), asked.end(), *pose) != asked.end()) << "grasp " << i;
+  }
+  EXPECT_EQ(asked.size(), 2u * options.num_grasps);
+  for (const SimulatedDepths beyond : {SimulatedDepths{0.003, 0.0}, SimulatedDepths{0.0, 0.006}})
+    for (const SynthesizedGrasp& grasp : made_with(beyond).grasps)
+      EXPECT_EQ(grasp.attempts, options.retry.max_attempts) << beyond.object << " " << beyond.self;
+}
+
+// A pre-grasp beyond the limits first opens further (RetryOptions::max_pregrasp_distance): with a simulator
+// whose object is the energy's 4 cm sphere grown by 8 mm (depths of the hand's point cloud in it), a 5 mm
+// pre-grasp still sits inside; opened in 5 mm steps up to 2 cm, each grasp whose pre-grasp comes clear is
+// kept at its first attempt with the bits of a run without retries, and without the opening the same
+// grasps are made again (Allegro).
+TEST(Synthesis, APreGraspInsideTheSimulatorsObjectOpensFurtherBeforeTheGraspIsMadeAgain) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const CentredSphere sphere;
+  const double grown = 0.04 + 0.008;
+  const auto depth_in_grown_sphere = [&](const Eigen::VectorXd& q_full) {
+    HandData data(hand);
+    forward_kinematics(hand, data, q_full);
+    const HandPointCloud& cloud = hand.point_cloud();
+    double deepest = 0.0;
+    for (int k = 0; k < cloud.size(); ++k)
+      deepest = std::max(deepest, grown - (data.X_WL[cloud.link[k]] * cloud.p_L.row(k).transpose()).norm());
+    return deepest;
+  };
+  const SynthesisObject object{sphere.field, sphere.object.surface, nullptr,
+                               [&](const Eigen::VectorXd& q_full) {
+                                 return SimulatedDepths{depth_in_grown_sphere(q_full), 0.0};
+                               }};
+  SynthesisOptions options;
+  options.num_grasps = 8;
+  options.retry.max_wrench_resistance = 0.0;  // the depths alone decide
+  options.retry.max_attempts = 1;
+  const SynthesisResult once = synthesize(hand, sphere.object, options);
+  options.retry.max_attempts = 3;
+  options.retry.max_pregrasp_distance = 0.02;
+  const SynthesisResult opened = synthesize(hand, object, options);
+  options.retry.max_pregrasp_distance = 0.0;
+  const SynthesisResult not_opened = synthesize(hand, object, options);
+  int cleared = 0;
+  for (int i = 0; i < options.num_grasps; ++i) {
+    const SynthesizedGrasp& first = once.grasps[i];
+    const SynthesizedGrasp& kept = opened.grasps[i];
+    const double first_depth = depth_in_grown_sphere(first.q_pregrasp);
+    if (kept.attempts != 1) continue;
+    EXPECT_EQ(kept.q_full, first.q_full) << "grasp " << i;
+    EXPECT_EQ(kept.q_squeeze, first.q_squeeze) << "grasp " << i;
+    EXPECT_LE(depth_in_grown_sphere(kept.q_pregrasp), options.retry.max_piece_penetration) << "grasp " << i;
+    if (first_depth > options.retry.max_piece_penetration) {
+      ++cleared;
+      EXPECT_NE(kept.q_pregrasp, first.q_pregrasp) << "grasp " << i;
+      EXPECT_GT(not_opened.grasps[i].attempts, 1)
+          << "grasp " << i << ": made again only with the opening off";
+    } else {
+      EXPECT_EQ(kept.q_pregrasp, first.q_pregrasp) << "grasp " << i;
+    }
+  }
+  EXPECT_GT(cleared, 0) << "no pre-grasp was opened clear: the test tests nothing";
+  options.retry.max_pregrasp_distance = -0.01;
+  EXPECT_THROW(check_synthesis_options(options), InputError);
 }
 
 // A grasp given its start (initial_q_full) that breaks the retry limits is made again from the initialiser,

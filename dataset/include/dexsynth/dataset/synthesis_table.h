@@ -20,13 +20,44 @@ namespace dexsynth {
 /// (n x fingers, candidate index). Root attributes: joint_names, hand, term_names.
 Table synthesis_table(const HandModel& hand, const SynthesisResult& result);
 
+/// MuJoCo's depths of one hand in one object's scene (the strict protocol's), for synthesis's retries
+/// (SynthesisObject::simulated_depths); thread-safe. `hand` must outlive it.
+class SimulatedPenetrationCheck {
+ public:
+  SimulatedPenetrationCheck(const HandModel& hand, const ObjectModel& object);
+  ~SimulatedPenetrationCheck();
+  SimulatedDepths depths(const Eigen::VectorXd& q_full) const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+/// The check synthesis's retries read for `hand` in `object` where `options` ask for it
+/// (RetryOptions::simulator_depths, max_attempts > 1), else null. Builds the scene (a second or two on hands
+/// with many meshes).
+std::shared_ptr<const SimulatedPenetrationCheck> retry_check(const HandModel& hand, const ObjectModel& object,
+                                                             const SynthesisOptions& options);
+/// As SynthesisObject::simulated_depths (null for a null check).
+std::function<SimulatedDepths(const Eigen::VectorXd&)> depths_function(
+    std::shared_ptr<const SimulatedPenetrationCheck> check);
+
 /// An object loaded for synthesis: the model, its distance field and 4096 surface samples.
 struct SynthesisTarget {
   std::unique_ptr<ObjectModel> model;
   std::unique_ptr<ObjectModelField> field;
   SurfaceSamples surface;
-  /// With the model's convex pieces, which the simulator collides with (SynthesisObject::simulated_pieces).
-  SynthesisObject view() const { return {*field, surface, &model->convex_pieces().pieces}; }
+  /// Null, or the simulator's depths for the hand being synthesised (prepare_retries).
+  std::shared_ptr<const SimulatedPenetrationCheck> simulator;
+  /// With the model's convex pieces, which the simulator collides with (SynthesisObject::simulated_pieces),
+  /// and the simulator's depths where prepare_retries made them.
+  SynthesisObject view() const;
+  /// Where `options` retry with the simulator's depths (retry_check): the retries of synthesis for `hand`
+  /// (which must outlive this target) then check MuJoCo's own depths of the hand in the object and in
+  /// itself, as the strict test does, instead of their probes. Otherwise the probes.
+  void prepare_retries(const HandModel& hand, const SynthesisOptions& options) {
+    simulator = retry_check(hand, *model, options);
+  }
 };
 
 /// The object of `source`, a mesh file or a procedural spec (sphere:0.04), in the frame synthesis uses.

@@ -82,6 +82,14 @@ class SimData {
 GraspResult validate_grasp(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full,
                            const ValidateOptions& options = {}, const ControllerTargets* poses = nullptr);
 
+/// MuJoCo's deepest hand-object and hand-hand (link pairs that collide in the scene) penetrations with the
+/// hand at q_full and the object at its start, m (>= 0): what validate_grasp checks before it closes, at the
+/// grasp and its pre-grasp. `data` is reset first.
+struct PenetrationDepths {
+  double object = 0.0, self = 0.0;
+};
+PenetrationDepths penetration_depths(const SimScene& scene, SimData& data, const Eigen::VectorXd& q_full);
+
 /// Tests every row of Q_full (n x num_full) in parallel on `threads` threads (0: TBB's default). The
 /// results, bit for bit, do not depend on the thread count.
 /// Q_pregrasp and Q_squeeze: empty, or each grasp's own poses (n x num_full each; see validate_grasp).

@@ -23,6 +23,12 @@
 
 namespace dexsynth {
 
+/// The simulator's deepest penetrations with the hand at one configuration and the object at its start, m.
+struct SimulatedDepths {
+  double object = 0.0;  ///< hand into the object
+  double self = 0.0;    ///< hand into itself (the link pairs that collide in the simulator)
+};
+
 /// What synthesis reads of an object: its field and surface samples with outward normals (the
 /// initialiser's candidate approach points).
 struct SynthesisObject {
@@ -31,6 +37,10 @@ struct SynthesisObject {
   /// The convex pieces the simulator collides with, in the field's frame (null: unknown). With them a grasp
   /// whose hand sinks into them (RetryOptions::max_piece_penetration) is made again.
   const std::vector<TriangleMesh>* simulated_pieces = nullptr;
+  /// The simulator's own depths at a configuration (q_full), which the strict test fails a grasp by before
+  /// it closes (null: not known). With it, the retries check these depths instead of their own probes of
+  /// the pieces and of crossed links (RetryOptions). Called from several threads at once.
+  std::function<SimulatedDepths(const Eigen::VectorXd& q_full)> simulated_depths = nullptr;
 };
 
 struct PalmConstraint {
@@ -68,8 +78,10 @@ enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
 /// start, up to `max_attempts` in all: at the grasp or its pre-grasp, a point of a link's collision surface
 /// (48 spread per link) deeper than `max_self_penetration` inside the hull of a link the self-penetration
 /// term checks it against (crossed fingers; needs link_penetration), or deeper than `max_piece_penetration`
-/// inside one of the simulator's convex pieces (SynthesisObject::simulated_pieces). The optimiser rarely
-/// undoes either once made. A grasp whose wrench-resistance term (unweighted) ends above
+/// inside one of the simulator's convex pieces (SynthesisObject::simulated_pieces). Where the simulator's
+/// own depths are known (SynthesisObject::simulated_depths), they replace both probes: its hand-hand depth
+/// at the grasp and pre-grasp, and its hand-object depth at the pre-grasp. The optimiser rarely undoes
+/// either once made. A grasp whose wrench-resistance term (unweighted) ends above
 /// `max_wrench_resistance` is made again too: such contacts resist a push only with large forces, and slide.
 /// When no attempt is within every limit, the kept one is the least beyond the crossing and piece limits
 /// (which the strict test fails at once), and among attempts within those, the least beyond the wrench one.
@@ -80,6 +92,15 @@ struct RetryOptions {
       0.002;  ///< m: a hand this deep in the pieces pushes the object out as it closes
   double max_wrench_resistance =
       1.3;  ///< of WrenchResistanceTerm's energy; 0: not checked (docs/SYNTHESIS.md)
+  /// m: a pre-grasp beyond the crossing or piece limits opens further before the grasp is made again, its
+  /// contacts in steps of ClosingPoseOptions::pregrasp_distance off the surface up to this far; the grasp
+  /// and squeeze stay. The simulator's hulls of links and pieces reach beyond what the energy sees, and a
+  /// closing that starts inside them pushes the object away. 0 (the default: measured, it helps some hands
+  /// and costs others; docs/SYNTHESIS.md): the pre-grasp stays where it was made.
+  double max_pregrasp_distance = 0.0;
+  /// Check the simulator's own depths instead of the probes where the caller can give them
+  /// (SynthesisObject::simulated_depths; dataset's SynthesisTarget::prepare_retries reads this flag).
+  bool simulator_depths = true;
 };
 
 /// How far one attempt breaks the retry limits: whether it is beyond a limit the strict test fails at once
