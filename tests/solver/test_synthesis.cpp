@@ -252,6 +252,19 @@ TEST(Synthesis, GraspsSunkIntoTheSimulatedPiecesAreMadeAgain) {
   for (const SynthesizedGrasp& grasp : no_pregrasp.grasps) EXPECT_EQ(grasp.attempts, 1);
 }
 
+// Options of `num_grasps` grasps whose retries only the depths decide (no wrench limit), and the same with
+// one attempt (a run without retries).
+SynthesisOptions depths_decide(int num_grasps) {
+  SynthesisOptions options;
+  options.num_grasps = num_grasps;
+  options.retry.max_wrench_resistance = 0.0;
+  return options;
+}
+SynthesisOptions with_one_attempt(SynthesisOptions options) {
+  options.retry.max_attempts = 1;
+  return options;
+}
+
 // Where the simulator's own depths are given (SynthesisObject::simulated_depths), the retries read them and
 // not their probes: depths within the limits keep the grasps of a run without retries bit for bit, even
 // inside a 1 m cube piece that the probes would find every pre-grasp deep in; a pre-grasp 3 mm into the
@@ -260,12 +273,8 @@ TEST(Synthesis, GraspsSunkIntoTheSimulatedPiecesAreMadeAgain) {
 TEST(Synthesis, TheSimulatorsDepthsReplaceTheProbes) {
   const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
   const CentredSphere sphere;
-  SynthesisOptions options;
-  options.num_grasps = 4;
-  options.retry.max_wrench_resistance = 0.0;  // the depths alone decide
-  options.retry.max_attempts = 1;
-  const SynthesisResult once = synthesize(hand, sphere.object, options);
-  options.retry.max_attempts = 3;
+  SynthesisOptions options = depths_decide(4);
+  const SynthesisResult once = synthesize(hand, sphere.object, with_one_attempt(options));
   const std::vector<TriangleMesh> around = {Shape::box(Eigen::Vector3d::Constant(1.0)).tessellate()};
   std::mutex mutex;
   std::vector<Eigen::VectorXd> asked;
@@ -315,12 +324,8 @@ TEST(Synthesis, APreGraspInsideTheSimulatorsObjectOpensFurtherBeforeTheGraspIsMa
                                [&](const Eigen::VectorXd& q_full) {
                                  return SimulatedDepths{depth_in_grown_sphere(q_full), 0.0};
                                }};
-  SynthesisOptions options;
-  options.num_grasps = 8;
-  options.retry.max_wrench_resistance = 0.0;  // the depths alone decide
-  options.retry.max_attempts = 1;
-  const SynthesisResult once = synthesize(hand, sphere.object, options);
-  options.retry.max_attempts = 3;
+  SynthesisOptions options = depths_decide(8);
+  const SynthesisResult once = synthesize(hand, sphere.object, with_one_attempt(options));
   options.retry.max_pregrasp_distance = 0.02;
   const SynthesisResult opened = synthesize(hand, object, options);
   options.retry.max_pregrasp_distance = 0.0;
