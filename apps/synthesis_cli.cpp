@@ -159,8 +159,8 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
   command
       ->add_option(
           "--attempts", args.attempts,
-          "Attempts per grasp: a grasp with its fingers crossed (a hand point more than 5 mm inside another "
-          "link), its pre-grasp sunk more than --retry-piece-depth into the object's convex pieces, or its "
+          "Attempts per grasp: a grasp with its fingers crossed (more than 5 mm, as --retry-check measures "
+          "it), its pre-grasp sunk more than --retry-piece-depth into the object's convex pieces, or its "
           "wrench-resistance energy above --retry-wrench, is synthesised again from a fresh start, at most "
           "this many times in all; the one that breaks the limits least is kept. 1: never (the earlier "
           "behaviour)")
