@@ -113,9 +113,8 @@ void register_synthesis(py::module_& m) {
       "Synthesises options.num_grasps grasps (initialiser, annealed exploration, polish). Keyword "
       "arguments are SynthesisOptions fields (num_grasps, seed, solver, weights, explorer, ipopt, nlopt, "
       "palm, table, link_penetration, retry, initial_q_full, threads, ...), applied over `options`; the "
-      "retries "
-      "check MuJoCo's own depths of the hand as `dexsynth generate` does (retry.simulator_depths). Raises "
-      "ValueError for bad options. Releases the GIL.");
+      "retries check MuJoCo's own depths of the hand as `dexsynth generate` does (retry.simulator_depths). "
+      "Raises ValueError for bad options. Releases the GIL.");
 }
 
 }  // namespace dexsynth::python

@@ -267,16 +267,28 @@ TEST_F(DemoHandSim, FirmEnclosingGraspsSucceedUnderPaper) {
   }
 }
 
+// The demo hand's enclosing grasp of `item` in `scene`, and closing poses that keep its fingers open
+// (pre-grasp = squeeze = the open hand at the grasp's base pose), which never close on the object.
+struct OpenPosedGrasp {
+  Eigen::VectorXd q, q_open;
+  ControllerTargets open_poses;
+};
+OpenPosedGrasp open_posed_grasp(const SimScene& scene, const EnclosedObject& item) {
+  OpenPosedGrasp grasp;
+  grasp.q = testing::demo_enclosing_grasp(scene, item.p_HC);
+  grasp.q_open = testing::demo_open_configuration(scene.hand(), item.p_HC);
+  grasp.q_open.head<6>() = grasp.q.head<6>();
+  grasp.open_poses = {grasp.q_open, grasp.q_open};
+  return grasp;
+}
+
 // A grasp's own closing poses drive the strict controller and are ignored by the paper's. Poses that keep
 // the fingers open (pre-grasp = squeeze = the open hand) never close on the object: it falls out under
 // strict; the controller's own q_outer / q_inner would have closed the hand.
 TEST_F(DemoHandSim, GraspClosingPosesDriveStrictOnly) {
   const EnclosedObject item = enclosed_objects()[0];
   const SimScene paper = SimScene::build(*hand_, item.object, Protocol::paper());
-  const Eigen::VectorXd q = testing::demo_enclosing_grasp(paper, item.p_HC);
-  Eigen::VectorXd q_open = testing::demo_open_configuration(*hand_, item.p_HC);
-  q_open.head<6>() = q.head<6>();
-  const ControllerTargets open_poses{q_open, q_open};
+  const auto [q, q_open, open_poses] = open_posed_grasp(paper, item);
   SimData paper_data(paper);
   const GraspResult paper_plain = validate_grasp(paper, paper_data, q);
   const GraspResult paper_posed = validate_grasp(paper, paper_data, q, {}, &open_poses);
@@ -308,10 +320,7 @@ TEST_F(DemoHandSim, RenderingAfterTheTestRunsTheGraspsOwnClosingPoses) {
   if (!rendering_available()) GTEST_SKIP() << "built without rendering";
   const EnclosedObject item = enclosed_objects()[0];
   const SimScene strict = SimScene::build(*hand_, item.object, Protocol::strict());
-  const Eigen::VectorXd q = testing::demo_enclosing_grasp(strict, item.p_HC);
-  Eigen::VectorXd q_open = testing::demo_open_configuration(*hand_, item.p_HC);
-  q_open.head<6>() = q.head<6>();
-  const ControllerTargets open_poses{q_open, q_open};
+  const auto [q, q_open, open_poses] = open_posed_grasp(strict, item);
   SimData data(strict);
   const GraspResult validated_posed = validate_grasp(strict, data, q, {}, &open_poses);
   const GraspResult validated_plain = validate_grasp(strict, data, q);
