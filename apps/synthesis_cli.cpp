@@ -160,16 +160,19 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
       ->add_option(
           "--attempts", args.attempts,
           "Attempts per grasp: a grasp with its fingers crossed (more than 5 mm, as --retry-check measures "
-          "it), its pre-grasp sunk more than --retry-piece-depth into the object's convex pieces, or its "
+          "it), its pre-grasp sunk more than --retry-piece-depth into the object's convex pieces, its "
+          "closing moving the object beyond --retry-closing-move or --retry-closing-turn, or its "
           "wrench-resistance energy above --retry-wrench, is synthesised again from a fresh start, at most "
           "this many times in all; the one that breaks the limits least is kept. 1: never (the earlier "
           "behaviour)")
       ->capture_default_str();
   command
       ->add_option("--retry-piece-depth", args.retry_piece_depth,
-                   "With --attempts: how deep (m) a point of the hand at the pre-grasp may sit inside the "
-                   "object's convex pieces (what the simulator collides with) before the grasp is made again "
-                   "(0.004 before the balanced squeeze)")
+                   "With --attempts: how deep (m) the hand at the pre-grasp may sit inside the object's "
+                   "convex pieces (what the simulator collides with) before the grasp is made again: the "
+                   "strict test's own limit, since --retry-closing-move shows whether a shallower one "
+                   "pushes the object away (0.002 before the closing check, 0.004 before the balanced "
+                   "squeeze)")
       ->capture_default_str();
   command
       ->add_option("--retry-wrench", args.retry_wrench,
@@ -190,6 +193,18 @@ void add_synthesis_options(CLI::App* command, SynthesisArgs& args) {
           "(MuJoCo's own depths in the strict test's scene, as the test measures them) or probes (48 "
           "points per link against the links' and the pieces' hulls; the earlier behaviour)")
       ->check(CLI::IsMember({"simulator", "probes"}))
+      ->capture_default_str();
+  command
+      ->add_option("--retry-closing-move", args.retry_closing_move,
+                   "With --attempts and --retry-check simulator: a grasp whose closing in the strict test's "
+                   "scene (pre-grasp, grasp, squeeze, before any force) moves the object more than this "
+                   "(m) or turns it more than --retry-closing-turn is made again; 0: not checked (the "
+                   "earlier behaviour)")
+      ->capture_default_str();
+  command
+      ->add_option("--retry-closing-turn", args.retry_closing_turn_degrees,
+                   "With --retry-closing-move: the object's rotation while the hand closes, degrees, above "
+                   "which the grasp is made again")
       ->capture_default_str();
 }
 
@@ -242,6 +257,16 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
                 "--retry-pregrasp: " + std::to_string(args.retry_pregrasp) + " must be within [0, 0.1] m");
   options.retry.max_pregrasp_distance = args.retry_pregrasp;
   options.retry.simulator_depths = args.retry_check == "simulator";
+  require_usage(std::isfinite(args.retry_closing_move) && args.retry_closing_move >= 0 &&
+                    args.retry_closing_move <= 0.1,
+                "--retry-closing-move: " + std::to_string(args.retry_closing_move) +
+                    " must be within [0, 0.1] m (0: not checked)");
+  require_usage(std::isfinite(args.retry_closing_turn_degrees) && args.retry_closing_turn_degrees > 0 &&
+                    args.retry_closing_turn_degrees <= 180,
+                "--retry-closing-turn: " + std::to_string(args.retry_closing_turn_degrees) +
+                    " must be within (0, 180] degrees");
+  options.retry.max_closing_displacement = args.retry_closing_move;
+  options.retry.max_closing_rotation = args.retry_closing_turn_degrees * M_PI / 180.0;
   if (args.solver == "ipopt") {
     options.solver = RefinementSolver::kIpopt;
   } else if (args.solver == "explore-only") {

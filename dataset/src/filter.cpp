@@ -81,8 +81,9 @@ nlohmann::json settings_json(const fs::path& input, const FilterInput& in, const
       options;
   // The input's hand below; per process; keep is applied when the parts are merged, not in them.
   (void)hand_urdf, (void)shard, (void)threads, (void)merge, (void)keep;
-  const auto& [controller, run_all_directions, reuse_closing] = validate;
+  const auto& [controller, run_all_directions, reuse_closing, closing_only] = validate;
   (void)reuse_closing;  // the same results either way (tested)
+  (void)closing_only;   // synthesis's retries only; a filter always runs the whole test
   const auto& [min_score, max_tips_moved, overrides] = controller;
   const std::vector<double>& q = in.table.at("q").f64();
   return {{"format", "dexsynth-filter-run 2"},

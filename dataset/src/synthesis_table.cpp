@@ -143,6 +143,20 @@ SimulatedDepths SimulatedPenetrationCheck::depths(const Eigen::VectorXd& q_full)
   return {depths.object, depths.self};
 }
 
+SimulatedClosing SimulatedPenetrationCheck::closing(const Eigen::VectorXd& q_full,
+                                                    const Eigen::VectorXd& q_pregrasp,
+                                                    const Eigen::VectorXd& q_squeeze) const {
+  std::unique_ptr<SimData>& data = state_->data.local();
+  if (!data) data = std::make_unique<SimData>(state_->scene);
+  ValidateOptions options;
+  options.closing_only = true;
+  const ControllerTargets poses{q_pregrasp, q_squeeze};
+  const GraspResult r = validate_grasp(state_->scene, *data, q_full, options, &poses);
+  const bool failed =
+      !r.failure.empty() || !std::isfinite(r.closing_displacement) || !std::isfinite(r.closing_rotation);
+  return {r.closing_displacement, r.closing_rotation, failed};
+}
+
 std::shared_ptr<const SimulatedPenetrationCheck> retry_check(const HandModel& hand, const ObjectModel& object,
                                                              const SynthesisOptions& options) {
   if (!options.retry.simulator_depths || options.retry.max_attempts <= 1) return nullptr;
@@ -155,8 +169,17 @@ std::function<SimulatedDepths(const Eigen::VectorXd&)> depths_function(
   return [check](const Eigen::VectorXd& q_full) { return check->depths(q_full); };
 }
 
+std::function<SimulatedClosing(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)>
+closing_function(std::shared_ptr<const SimulatedPenetrationCheck> check) {
+  if (!check) return nullptr;
+  return [check](const Eigen::VectorXd& q_full, const Eigen::VectorXd& q_pregrasp,
+                 const Eigen::VectorXd& q_squeeze) { return check->closing(q_full, q_pregrasp, q_squeeze); };
+}
+
 SynthesisObject SynthesisTarget::view() const {
-  return {*field, surface, &model->convex_pieces().pieces, depths_function(simulator)};
+  SynthesisObject object{*field, surface, &model->convex_pieces().pieces, depths_function(simulator)};
+  if (simulator_closing) object.simulated_closing = closing_function(simulator);
+  return object;
 }
 
 }  // namespace dexsynth

@@ -644,11 +644,13 @@ class RetryOptions:
     """Grasps with crossed fingers or sunk into the simulator's pieces are made again (solver/synthesis.h)."""
     max_attempts: int  # default 3
     max_self_penetration: float  # default 0.005
-    max_piece_penetration: float  # default 0.002
+    max_piece_penetration: float  # default 0.01
     max_wrench_resistance: float  # default 1.3
     max_pregrasp_distance: float  # default 0.0
     simulator_depths: bool  # default True
-    def __init__(self, *, max_attempts: int = ..., max_self_penetration: float = ..., max_piece_penetration: float = ..., max_wrench_resistance: float = ..., max_pregrasp_distance: float = ..., simulator_depths: bool = ...) -> None: ...
+    max_closing_displacement: float  # default 0.01
+    max_closing_rotation: float  # default 0.17453292519943295
+    def __init__(self, *, max_attempts: int = ..., max_self_penetration: float = ..., max_piece_penetration: float = ..., max_wrench_resistance: float = ..., max_pregrasp_distance: float = ..., simulator_depths: bool = ..., max_closing_displacement: float = ..., max_closing_rotation: float = ...) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...
 
 class SolveSummary:
@@ -871,7 +873,7 @@ def refine(hand: Hand, object: Object, *, q: object = None, matrices: object = N
     ...
 
 def synthesize(hand: Hand, object: Object, options: object = None, **kwargs: Any) -> SynthesisResult:
-    """Synthesises options.num_grasps grasps (initialiser, annealed exploration, polish). Keyword arguments are SynthesisOptions fields (num_grasps, seed, solver, weights, explorer, ipopt, nlopt, palm, table, link_penetration, retry, initial_q_full, threads, ...), applied over `options`; the retries check MuJoCo's own depths of the hand as `dexsynth generate` does (retry.simulator_depths). Raises ValueError for bad options. Releases the GIL."""
+    """Synthesises options.num_grasps grasps (initialiser, annealed exploration, polish). Keyword arguments are SynthesisOptions fields (num_grasps, seed, solver, weights, explorer, ipopt, nlopt, palm, table, link_penetration, retry, initial_q_full, threads, ...), applied over `options`; the retries check MuJoCo's own depths of the hand and its closing as `dexsynth generate` does (retry.simulator_depths, max_closing_displacement, max_closing_rotation). Raises ValueError for bad options. Releases the GIL."""
     ...
 
 def tabletop(hand: Hand, object: Object, *, q: object = None, matrices: object = None, object_points: object = None, points: object = None, rows: object = None, options: object = None, **kwargs: Any) -> TabletopResult:

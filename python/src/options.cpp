@@ -168,6 +168,8 @@ void register_options(py::module_& m) {
   field(retry, "max_wrench_resistance", &RetryOptions::max_wrench_resistance);
   field(retry, "max_pregrasp_distance", &RetryOptions::max_pregrasp_distance);
   field(retry, "simulator_depths", &RetryOptions::simulator_depths);
+  field(retry, "max_closing_displacement", &RetryOptions::max_closing_displacement);
+  field(retry, "max_closing_rotation", &RetryOptions::max_closing_rotation);
   auto explorer = options_class<ExplorerOptions>(m, "ExplorerOptions", "The annealing explorer's options.");
   field(explorer, "steps", &ExplorerOptions::steps);
   field(explorer, "step_size", &ExplorerOptions::step_size);

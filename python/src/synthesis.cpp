@@ -106,14 +106,17 @@ void register_synthesis(py::module_& m) {
         const SynthesisOptions parsed = options_from<SynthesisOptions>(options, kwargs, "synthesize");
         py::gil_scoped_release release;
         SynthesisObject view = object.target.view();
-        view.simulated_depths = depths_function(retry_check(hand, *object.target.model, parsed));
+        const auto check = retry_check(hand, *object.target.model, parsed);
+        view.simulated_depths = depths_function(check);
+        view.simulated_closing = parsed.retry.checks_closing() ? closing_function(check) : nullptr;
         return synthesize(hand, view, parsed);
       },
       py::arg("hand"), py::arg("object"), py::arg("options") = py::none(),
       "Synthesises options.num_grasps grasps (initialiser, annealed exploration, polish). Keyword "
       "arguments are SynthesisOptions fields (num_grasps, seed, solver, weights, explorer, ipopt, nlopt, "
       "palm, table, link_penetration, retry, initial_q_full, threads, ...), applied over `options`; the "
-      "retries check MuJoCo's own depths of the hand as `dexsynth generate` does (retry.simulator_depths). "
+      "retries check MuJoCo's own depths of the hand and its closing as `dexsynth generate` does "
+      "(retry.simulator_depths, max_closing_displacement, max_closing_rotation). "
       "Raises ValueError for bad options. Releases the GIL.");
 }
 

@@ -244,8 +244,8 @@ void record_closing(const ObjectPose& closed, GraspResult& r) {
 
 // The paper's schedule: close once, then each force in turn; the displacement is measured from the end of
 // closing (or the start). False when the simulation failed.
-bool run_sequential(Run& run, const Protocol& p, const Eigen::VectorXd& q_full, double force,
-                    GraspResult& r) {
+bool run_sequential(Run& run, const Protocol& p, const ValidateOptions& options,
+                    const Eigen::VectorXd& q_full, double force, GraspResult& r) {
   const Eigen::Quaterniond identity = Eigen::Quaterniond::Identity();
   run.reset();
   run.set_configuration(r.q_outer);
@@ -255,6 +255,7 @@ bool run_sequential(Run& run, const Protocol& p, const Eigen::VectorXd& q_full, 
   std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
   const ObjectPose closed = run.object_pose();
   record_closing(closed, r);
+  if (options.closing_only) return true;
   const ObjectPose reference =
       p.displacement_from_start ? ObjectPose{Eigen::Vector3d::Zero(), identity} : closed;
   bool ok = true;
@@ -321,6 +322,7 @@ bool run_per_direction(Run& run, const SimScene& scene, SimData& data, const Val
       if (k == 0) {
         std::tie(r.contacts_after_closing, r.links_in_contact) = run.contacts();
         record_closing(run.object_pose(), r);
+        if (options.closing_only) return true;
       }
       if (k == 0 && directions > 1 && options.reuse_closing)
         mj_copyData(data.closed(), scene.model(), data.get());
@@ -345,11 +347,11 @@ bool run_per_direction(Run& run, const SimScene& scene, SimData& data, const Val
 
 // The verdicts and the post-simulation state: q with the base pose in the object's final frame.
 void record_final_state(const Run& run, const HandModel& hand, const Protocol& p,
-                        const Eigen::VectorXd& q_full, FinalState& state) {
+                        const ValidateOptions& options, const Eigen::VectorXd& q_full, FinalState& state) {
   GraspResult& r = state.result;
   const ObjectPose end = run.object_pose();
   r.final_distance = end.p_WO.norm();
-  r.success = r.failure.empty();
+  r.success = r.failure.empty() && !options.closing_only;
   r.filter_success = r.success && (p.max_filter_distance < 0.0 || r.final_distance <= p.max_filter_distance);
   const Eigen::VectorXd q_world = run.q_world(hand.num_full());
   state.q_world = q_world;
@@ -418,7 +420,7 @@ FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::Vec
   try {
     if (check_initial_penetration(run, p, q_full, r)) {
       if (p.schedule == ForceSchedule::kSequential)
-        run_sequential(run, p, q_full, force, r);
+        run_sequential(run, p, options, q_full, force, r);
       else
         run_per_direction(run, scene, data, options, q_full, force, r);
     }
@@ -427,7 +429,7 @@ FinalState simulate_grasp(const SimScene& scene, SimData& data, const Eigen::Vec
     r.warnings.push_back(error.what());
   }
   run.collect_warnings(r);
-  record_final_state(run, hand, p, q_full, state);
+  record_final_state(run, hand, p, options, q_full, state);
   return state;
 }
 

@@ -163,24 +163,28 @@ void read_closing_poses(const json& j, ClosingPoseOptions& o, const std::string&
 
 json retry_json(const RetryOptions& o) {
   const auto& [max_attempts, max_self_penetration, max_piece_penetration, max_wrench_resistance,
-               max_pregrasp_distance, simulator_depths] = o;
+               max_pregrasp_distance, simulator_depths, max_closing_displacement, max_closing_rotation] = o;
   return {{"max_attempts", max_attempts},
           {"max_self_penetration", max_self_penetration},
           {"max_piece_penetration", max_piece_penetration},
           {"max_wrench_resistance", max_wrench_resistance},
           {"max_pregrasp_distance", max_pregrasp_distance},
-          {"simulator_depths", simulator_depths}};
+          {"simulator_depths", simulator_depths},
+          {"max_closing_displacement", max_closing_displacement},
+          {"max_closing_rotation", max_closing_rotation}};
 }
 
 void read_retry(const json& j, RetryOptions& o, const std::string& w) {
   auto& [max_attempts, max_self_penetration, max_piece_penetration, max_wrench_resistance,
-         max_pregrasp_distance, simulator_depths] = o;
+         max_pregrasp_distance, simulator_depths, max_closing_displacement, max_closing_rotation] = o;
   read(j, "max_attempts", max_attempts, w);
   read(j, "max_self_penetration", max_self_penetration, w);
   read(j, "max_piece_penetration", max_piece_penetration, w);
   read(j, "max_wrench_resistance", max_wrench_resistance, w);
   read(j, "max_pregrasp_distance", max_pregrasp_distance, w);
   read(j, "simulator_depths", simulator_depths, w);
+  read(j, "max_closing_displacement", max_closing_displacement, w);
+  read(j, "max_closing_rotation", max_closing_rotation, w);
 }
 
 json ipopt_json(const IpoptOptions& o) {

@@ -435,6 +435,16 @@ SynthesisResult synthesize(const HandModel& hand, const SynthesisObject& object,
     // What the strict test fails at once comes first: an attempt beyond those limits ranks behind every
     // attempt within them, so a weak but clear grasp is kept before a firm crossed or sunk one.
     if (!(worst <= 1.0)) return RetryScore{true, worst};
+    // Most strict verdicts are decided while the hand closes: a grasp that pushes or turns the object as its
+    // fingers arrive rarely holds it against the push that follows.
+    if (object.simulated_closing && options.retry.checks_closing() && grasp.q_pregrasp.size() > 0) {
+      const SimulatedClosing closing =
+          object.simulated_closing(grasp.q_full, grasp.q_pregrasp, grasp.q_squeeze);
+      worst = std::max(worst, closing.failed
+                                  ? std::numeric_limits<double>::infinity()
+                                  : std::max(closing.displacement / options.retry.max_closing_displacement,
+                                             closing.rotation / options.retry.max_closing_rotation));
+    }
     // Contacts that resist pushes and twists only with large forces slide under the strict test's push.
     if (options.retry.max_wrench_resistance > 0 && wrench_index >= 0 && options.weights.wrench_resistance > 0)
       worst = std::max(worst, grasp.terms[wrench_index] / options.weights.wrench_resistance /

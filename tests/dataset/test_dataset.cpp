@@ -194,7 +194,6 @@ TEST(ObjectPose, IsTheInverseOfTheBasePoseInTheObjectFrame) {
   EXPECT_LT(((X_OB * X_BO).matrix() - Eigen::Matrix4d::Identity()).norm(), 1e-12);
 }
 
-// A build in chunks gives the grasps of one synthesize() call with the object's seed.
 // The depths synthesis's retries read (SynthesisTarget::prepare_retries) are those of the scene `validate`
 // builds from the same object: equal, bit for bit, at seeded hand placements around it, some of them sunk;
 // without retries, or with the probes asked for, there is no scene.
@@ -229,6 +228,43 @@ TEST(SynthesisTarget, RetriesReadTheDepthsOfTheSceneValidateBuilds) {
   EXPECT_FALSE(target.view().simulated_depths);
 }
 
+// The closing synthesis's retries read (SynthesisTarget::prepare_retries) is that of the strict test
+// `validate` runs on the same grasp with its own poses: the same object motion, bit for bit, on synthesised
+// demo-hand grasps of a box; without the closing limits there is none.
+TEST(SynthesisTarget, RetriesReadTheClosingOfTheTestValidateRuns) {
+  const HandModel hand = HandModel::from_urdf(testing::demo_hand_urdf());
+  const std::string spec = "box:0.04,0.06,0.04";
+  SynthesisTarget target = load_synthesis_target(spec, "default", 0);
+  SynthesisOptions options;
+  options.num_grasps = 4;
+  options.retry.max_attempts = 1;  // the grasps themselves do not matter here
+  const SynthesisResult made = synthesize(hand, target.view(), options);
+  options.retry.max_attempts = 3;
+  target.prepare_retries(hand, options);
+  const SynthesisObject object = target.view();
+  ASSERT_TRUE(object.simulated_closing);
+  const SimScene scene = SimScene::build(hand, load_sim_object(spec), Protocol::strict());
+  SimData data(scene);
+  int moved = 0;
+  for (const SynthesizedGrasp& grasp : made.grasps) {
+    const SimulatedClosing closing =
+        object.simulated_closing(grasp.q_full, grasp.q_pregrasp, grasp.q_squeeze);
+    const ControllerTargets poses{grasp.q_pregrasp, grasp.q_squeeze};
+    const GraspResult expected = validate_grasp(scene, data, grasp.q_full, {}, &poses);
+    EXPECT_EQ(closing.displacement, expected.closing_displacement);
+    EXPECT_EQ(closing.rotation, expected.closing_rotation);
+    EXPECT_EQ(closing.failed, !std::isfinite(expected.closing_displacement));
+    moved += closing.displacement > 0.0;
+  }
+  EXPECT_GT(moved, 0) << "no grasp moves the box: the comparison tests nothing";
+  options.retry.max_closing_displacement = 0.0;
+  target.prepare_retries(hand, options);
+  EXPECT_FALSE(target.view().simulated_closing);
+  EXPECT_TRUE(target.view().simulated_depths);
+}
+
+// A build in chunks gives the grasps of one synthesize() call with the object's seed and the same
+// retries.
 TEST(Build, ChunksReproduceOneDirectSynthesisAndResumeWithoutDuplicates) {
   const fs::path folder = scratch("build");
   BuildOptions options;
@@ -253,7 +289,8 @@ TEST(Build, ChunksReproduceOneDirectSynthesisAndResumeWithoutDuplicates) {
   SynthesisOptions direct = options.synthesis;
   direct.num_grasps = 7;
   direct.seed = split_seed(options.seed, fnv1a(options.objects[1].name));
-  const SynthesisTarget target = load_synthesis_target(options.objects[1].source, "default", direct.seed);
+  SynthesisTarget target = load_synthesis_target(options.objects[1].source, "default", direct.seed);
+  target.prepare_retries(hand, direct);  // the simulator's checks, as the build's
   const SynthesisResult result = synthesize(hand, target.view(), direct);
   const Eigen::MatrixXd Q = dataset.at("q").matrix();
   for (int i = 0; i < 7; ++i) {

@@ -313,6 +313,37 @@ TEST_F(DemoHandSim, GraspClosingPosesDriveStrictOnly) {
   EXPECT_THROW(validate_grasp(strict, strict_data, q, {}, &bad), InputError);
 }
 
+// The closing alone (ValidateOptions::closing_only, what synthesis's retries run) ends where the whole test's
+// closing ends: the same closing columns bit for bit, under both protocols, and no verdict; a hand 25 cm
+// away leaves the object exactly where it started.
+TEST_F(DemoHandSim, TheClosingAloneEndsWhereTheWholeTestsClosingEnds) {
+  ValidateOptions closing_only;
+  closing_only.closing_only = true;
+  for (const Protocol& protocol : {Protocol::paper(), Protocol::strict()})
+    for (const EnclosedObject& item : enclosed_objects()) {
+      const SimScene scene = SimScene::build(*hand_, item.object, protocol);
+      SimData data(scene);
+      const Eigen::VectorXd q = testing::demo_enclosing_grasp(scene, item.p_HC);
+      const GraspResult whole = validate_grasp(scene, data, q);
+      const GraspResult closed = validate_grasp(scene, data, q, closing_only);
+      const std::string label = protocol.name + " " + item.label;
+      EXPECT_TRUE(whole.success) << label << ": " << describe(whole);
+      EXPECT_EQ(closed.closing_displacement, whole.closing_displacement) << label;
+      EXPECT_EQ(closed.closing_rotation, whole.closing_rotation) << label;
+      EXPECT_EQ(closed.contacts_after_closing, whole.contacts_after_closing) << label;
+      EXPECT_GT(closed.contacts_after_closing, 0) << label;
+      EXPECT_FALSE(closed.success) << label;
+      EXPECT_FALSE(closed.filter_success) << label;
+      EXPECT_EQ(closed.failure, "") << label;
+      for (double d : closed.displacement) EXPECT_TRUE(std::isnan(d)) << label << ": a force was applied";
+      const GraspResult far = validate_grasp(
+          scene, data, testing::demo_open_configuration(*hand_, Eigen::Vector3d(0.25, 0.0, 0.0)),
+          closing_only);
+      EXPECT_EQ(far.closing_displacement, 0.0) << label;
+      EXPECT_EQ(far.closing_rotation, 0.0) << label;
+    }
+}
+
 // The picture after the test shows the test `validate` runs: with the grasp's own closing poses, the
 // result render_grasp returns is validate_grasp's with the same poses, bit for bit, and without them the
 // controller's (the open poses above let the object fall out; without them the hand closes on it).

@@ -252,12 +252,13 @@ TEST(Synthesis, GraspsSunkIntoTheSimulatedPiecesAreMadeAgain) {
   for (const SynthesizedGrasp& grasp : no_pregrasp.grasps) EXPECT_EQ(grasp.attempts, 1);
 }
 
-// Options of `num_grasps` grasps whose retries only the depths decide (no wrench limit), and the same with
-// one attempt (a run without retries).
+// Options of `num_grasps` grasps whose retries only the depths decide (no wrench limit; a pre-grasp limit of
+// 2 mm), and the same with one attempt (a run without retries).
 SynthesisOptions depths_decide(int num_grasps) {
   SynthesisOptions options;
   options.num_grasps = num_grasps;
   options.retry.max_wrench_resistance = 0.0;
+  options.retry.max_piece_penetration = 0.002;
   return options;
 }
 SynthesisOptions with_one_attempt(SynthesisOptions options) {
@@ -300,6 +301,70 @@ TEST(Synthesis, TheSimulatorsDepthsReplaceTheProbes) {
   for (const SimulatedDepths beyond : {SimulatedDepths{0.003, 0.0}, SimulatedDepths{0.0, 0.006}})
     for (const SynthesizedGrasp& grasp : made_with(beyond).grasps)
       EXPECT_EQ(grasp.attempts, options.retry.max_attempts) << beyond.object << " " << beyond.self;
+}
+
+// Where the simulator's closing is given (SynthesisObject::simulated_closing), the retries read it at each
+// grasp with its own pre-grasp and squeeze: a closing within the limits (1 cm, 10 degrees) keeps the grasps
+// of a run without retries bit for bit; one that moves or turns the object beyond them, or fails, makes every
+// attempt; and of attempts all beyond, the one whose closing moved the object least is kept (Allegro, the
+// 4 cm sphere, one thread so that each grasp's attempts are asked in a row).
+TEST(Synthesis, AGraspWhoseSimulatedClosingPushesTheObjectIsMadeAgain) {
+  const HandModel hand = HandModel::from_urdf(testing::shared_hand_urdfs()[0].second);
+  const CentredSphere sphere;
+  SynthesisOptions options = depths_decide(4);
+  options.threads = 1;
+  const SynthesisResult once = synthesize(hand, sphere.object, with_one_attempt(options));
+  struct Asked {
+    Eigen::VectorXd q_full, q_pregrasp, q_squeeze;
+    double displacement;
+  };
+  std::vector<Asked> asked;
+  const auto made_with = [&](std::function<SimulatedClosing(const Eigen::VectorXd&)> closing) {
+    asked.clear();
+    SynthesisObject object{sphere.field, sphere.object.surface, nullptr,
+                           [](const Eigen::VectorXd&) { return SimulatedDepths{}; }};
+    object.simulated_closing = [&, closing](const Eigen::VectorXd& q_full, const Eigen::VectorXd& q_pregrasp,
+                                            const Eigen::VectorXd& q_squeeze) {
+      const SimulatedClosing c = closing(q_full);
+      asked.push_back({q_full, q_pregrasp, q_squeeze, c.displacement});
+      return c;
+    };
+    return synthesize(hand, object, options);
+  };
+  const double degree = M_PI / 180.0;
+  const SynthesisResult within = made_with([&](const Eigen::VectorXd&) {
+    return SimulatedClosing{0.0099, 9.9 * degree, false};
+  });
+  ASSERT_EQ(asked.size(), static_cast<size_t>(options.num_grasps));
+  for (int i = 0; i < options.num_grasps; ++i) {
+    const SynthesizedGrasp& grasp = within.grasps[i];
+    EXPECT_EQ(grasp.attempts, 1) << "grasp " << i;
+    EXPECT_EQ(grasp.q_full, once.grasps[i].q_full) << "grasp " << i;
+    EXPECT_EQ(asked[i].q_full, grasp.q_full) << "grasp " << i;
+    EXPECT_EQ(asked[i].q_pregrasp, grasp.q_pregrasp) << "grasp " << i;
+    EXPECT_EQ(asked[i].q_squeeze, grasp.q_squeeze) << "grasp " << i;
+  }
+  for (const SimulatedClosing beyond :
+       {SimulatedClosing{0.0101, 0.0, false}, SimulatedClosing{0.0, 10.1 * degree, false},
+        SimulatedClosing{0.0, 0.0, true}})
+    for (const SynthesizedGrasp& grasp : made_with([&](const Eigen::VectorXd&) { return beyond; }).grasps)
+      EXPECT_EQ(grasp.attempts, options.retry.max_attempts)
+          << beyond.displacement << " " << beyond.rotation << " " << beyond.failed;
+  // Every attempt beyond, by an amount that depends on its grasp: the least is kept.
+  const SynthesisResult least = made_with([](const Eigen::VectorXd& q_full) {
+    const double spread = std::abs(std::sin(1e4 * q_full.sum()));
+    return SimulatedClosing{0.02 + 0.01 * spread, 0.0, false};
+  });
+  ASSERT_EQ(asked.size(), static_cast<size_t>(options.num_grasps * options.retry.max_attempts));
+  for (const SynthesizedGrasp& grasp : least.grasps) {
+    const auto kept =
+        std::find_if(asked.begin(), asked.end(), [&](const Asked& a) { return a.q_full == grasp.q_full; });
+    ASSERT_NE(kept, asked.end());
+    const auto first =
+        asked.begin() + (kept - asked.begin()) / options.retry.max_attempts * options.retry.max_attempts;
+    for (auto a = first; a != first + options.retry.max_attempts; ++a)
+      EXPECT_LE(kept->displacement, a->displacement);
+  }
 }
 
 // A pre-grasp beyond the limits first opens further (RetryOptions::max_pregrasp_distance): with a simulator

@@ -20,13 +20,18 @@ namespace dexsynth {
 /// (n x fingers, candidate index). Root attributes: joint_names, hand, term_names.
 Table synthesis_table(const HandModel& hand, const SynthesisResult& result);
 
-/// MuJoCo's depths of one hand in one object's scene (the strict protocol's), for synthesis's retries
-/// (SynthesisObject::simulated_depths); thread-safe. `hand` must outlive it.
+/// MuJoCo's depths of one hand in one object's scene (the strict protocol's), and its closing there, for
+/// synthesis's retries (SynthesisObject::simulated_depths, simulated_closing); thread-safe. `hand` must
+/// outlive it.
 class SimulatedPenetrationCheck {
  public:
   SimulatedPenetrationCheck(const HandModel& hand, const ObjectModel& object);
   ~SimulatedPenetrationCheck();
   SimulatedDepths depths(const Eigen::VectorXd& q_full) const;
+  /// The strict test's own closing of the grasp from q_pregrasp to q_squeeze (validate_grasp's first
+  /// 0.8 s, ValidateOptions::closing_only).
+  SimulatedClosing closing(const Eigen::VectorXd& q_full, const Eigen::VectorXd& q_pregrasp,
+                           const Eigen::VectorXd& q_squeeze) const;
 
  private:
   struct State;
@@ -34,13 +39,16 @@ class SimulatedPenetrationCheck {
 };
 
 /// The check synthesis's retries read for `hand` in `object` where `options` ask for it
-/// (RetryOptions::simulator_depths, max_attempts > 1), else null. Builds the scene (a second or two on hands
-/// with many meshes).
+/// (RetryOptions::simulator_depths, max_attempts > 1), else null.
+/// Builds the scene (a second or two on hands with many meshes).
 std::shared_ptr<const SimulatedPenetrationCheck> retry_check(const HandModel& hand, const ObjectModel& object,
                                                              const SynthesisOptions& options);
 /// As SynthesisObject::simulated_depths (null for a null check).
 std::function<SimulatedDepths(const Eigen::VectorXd&)> depths_function(
     std::shared_ptr<const SimulatedPenetrationCheck> check);
+/// As SynthesisObject::simulated_closing (null for a null check).
+std::function<SimulatedClosing(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)>
+closing_function(std::shared_ptr<const SimulatedPenetrationCheck> check);
 
 /// An object loaded for synthesis: the model, its distance field and 4096 surface samples.
 struct SynthesisTarget {
@@ -49,14 +57,17 @@ struct SynthesisTarget {
   SurfaceSamples surface;
   /// Null, or the simulator's depths for the hand being synthesised (prepare_retries).
   std::shared_ptr<const SimulatedPenetrationCheck> simulator;
+  bool simulator_closing = false;  ///< the retries also read the simulator's closing (prepare_retries)
   /// With the model's convex pieces, which the simulator collides with (SynthesisObject::simulated_pieces),
-  /// and the simulator's depths where prepare_retries made them.
+  /// and the simulator's depths and closing where prepare_retries made them.
   SynthesisObject view() const;
   /// Where `options` retry with the simulator's depths (retry_check): the retries of synthesis for `hand`
   /// (which must outlive this target) then check MuJoCo's own depths of the hand in the object and in
-  /// itself, as the strict test does, instead of their probes. Otherwise the probes.
+  /// itself, as the strict test does, instead of their probes, and (RetryOptions::checks_closing) its
+  /// closing. Otherwise the probes.
   void prepare_retries(const HandModel& hand, const SynthesisOptions& options) {
     simulator = retry_check(hand, *model, options);
+    simulator_closing = options.retry.checks_closing();
   }
 };
 

@@ -26,6 +26,11 @@ struct ValidateOptions {
   /// same bits as closing again from a fresh reset, which MuJoCo reproduces exactly); off, close anew per
   /// direction. Results are identical either way (tested); on is faster.
   bool reuse_closing = true;
+  /// End the test when the hand has closed, before any force (strict: the first direction's closing):
+  /// the penetration and closing columns and contacts_after_closing are filled as by the whole test, but
+  /// no verdict is made (success and filter_success false; failure set only by a penetration or a failed
+  /// simulation). For synthesis's retries: what the object did while the hand closed predicts the verdict.
+  bool closing_only = false;
 };
 
 struct GraspResult {

@@ -29,6 +29,14 @@ struct SimulatedDepths {
   double self = 0.0;    ///< hand into itself (the link pairs that collide in the simulator)
 };
 
+/// What the object did while the simulator's hand closed on it from a grasp's pre-grasp through the grasp to
+/// its squeeze, before any force (the strict test's closing, which decides most of its verdicts).
+struct SimulatedClosing {
+  double displacement = 0.0;  ///< of the object from its start, m
+  double rotation = 0.0;      ///< rad
+  bool failed = false;  ///< the test failed before or during the closing (penetration, a bad simulation)
+};
+
 /// What synthesis reads of an object: its field and surface samples with outward normals (the
 /// initialiser's candidate approach points).
 struct SynthesisObject {
@@ -41,6 +49,13 @@ struct SynthesisObject {
   /// it closes (null: not known). With it, the retries check these depths instead of their own probes of
   /// the pieces and of crossed links (RetryOptions). Called from several threads at once.
   std::function<SimulatedDepths(const Eigen::VectorXd& q_full)> simulated_depths = nullptr;
+  /// The simulator's closing of a grasp (q_full) from its pre-grasp to its squeeze (full configurations)
+  /// (null: not known). With it, a grasp whose closing moves or turns the object beyond
+  /// RetryOptions::max_closing_displacement or max_closing_rotation is made again. Called from several
+  /// threads at once.
+  std::function<SimulatedClosing(const Eigen::VectorXd& q_full, const Eigen::VectorXd& q_pregrasp,
+                                 const Eigen::VectorXd& q_squeeze)>
+      simulated_closing = nullptr;
 };
 
 struct PalmConstraint {
@@ -83,13 +98,18 @@ enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
 /// at the grasp and pre-grasp, and its hand-object depth at the pre-grasp. The optimiser rarely undoes
 /// either once made. A grasp whose wrench-resistance term (unweighted) ends above
 /// `max_wrench_resistance` is made again too: such contacts resist a push only with large forces, and slide.
+/// Where the simulator's closing is known (SynthesisObject::simulated_closing), a grasp whose closing moves
+/// the object more than `max_closing_displacement` or turns it more than `max_closing_rotation` is made
+/// again: such grasps rarely hold under the strict test's force (docs/SYNTHESIS.md).
 /// When no attempt is within every limit, the kept one is the least beyond the crossing and piece limits
-/// (which the strict test fails at once), and among attempts within those, the least beyond the wrench one.
+/// (which the strict test fails at once), and among attempts within those, the least beyond the closing and
+/// wrench ones.
 struct RetryOptions {
   int max_attempts = 3;                 ///< 1: no retries
   double max_self_penetration = 0.005;  ///< m
-  double max_piece_penetration =
-      0.002;  ///< m: a hand this deep in the pieces pushes the object out as it closes
+  /// m: a pre-grasp this deep in the pieces fails the strict test at once. (0.002 before the closing
+  /// check, which shows whether a shallower one pushes the object away: docs/SYNTHESIS.md.)
+  double max_piece_penetration = 0.01;
   double max_wrench_resistance =
       1.3;  ///< of WrenchResistanceTerm's energy; 0: not checked (docs/SYNTHESIS.md)
   /// m: a pre-grasp beyond the crossing or piece limits opens further before the grasp is made again, its
@@ -101,6 +121,12 @@ struct RetryOptions {
   /// Check the simulator's own depths instead of the probes where the caller can give them
   /// (SynthesisObject::simulated_depths; dataset's SynthesisTarget::prepare_retries reads this flag).
   bool simulator_depths = true;
+  /// m and rad: the object's motion while the simulator's hand closes (SynthesisObject::simulated_closing;
+  /// dataset's SynthesisTarget::prepare_retries makes it where both are > 0 and simulator_depths is on).
+  /// 0: not checked.
+  double max_closing_displacement = 0.01;
+  double max_closing_rotation = 10.0 * 3.14159265358979323846 / 180.0;
+  bool checks_closing() const { return max_closing_displacement > 0.0 && max_closing_rotation > 0.0; }
 };
 
 /// How far one attempt breaks the retry limits: whether it is beyond a limit the strict test fails at once
