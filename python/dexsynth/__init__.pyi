@@ -642,7 +642,7 @@ class RefinementSolver:
 
 class RetryOptions:
     """Grasps with crossed fingers or sunk into the simulator's pieces are made again (solver/synthesis.h)."""
-    max_attempts: int  # default 3
+    max_attempts: int  # default 5
     max_self_penetration: float  # default 0.005
     max_piece_penetration: float  # default 0.01
     max_wrench_resistance: float  # default 1.3

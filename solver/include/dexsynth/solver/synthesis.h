@@ -105,7 +105,7 @@ enum class RefinementSolver { kIpopt, kNlopt, kExploreOnly };
 /// (which the strict test fails at once), and among attempts within those, the least beyond the closing and
 /// wrench ones.
 struct RetryOptions {
-  int max_attempts = 3;                 ///< 1: no retries
+  int max_attempts = 5;                 ///< 1: no retries (3 before the closing check)
   double max_self_penetration = 0.005;  ///< m
   /// m: a pre-grasp this deep in the pieces fails the strict test at once. (0.002 before the closing
   /// check, which shows whether a shallower one pushes the object away: docs/SYNTHESIS.md.)
