@@ -266,7 +266,7 @@ SynthesisOptions make_synthesis_options(const SynthesisArgs& args, const Synthes
                 "--retry-closing-turn: " + std::to_string(args.retry_closing_turn_degrees) +
                     " must be within (0, 180] degrees");
   options.retry.max_closing_displacement = args.retry_closing_move;
-  options.retry.max_closing_rotation = args.retry_closing_turn_degrees * M_PI / 180.0;
+  options.retry.max_closing_rotation = args.retry_closing_turn_degrees * std::numbers::pi / 180.0;
   if (args.solver == "ipopt") {
     options.solver = RefinementSolver::kIpopt;
   } else if (args.solver == "explore-only") {

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -28,7 +29,7 @@ struct SynthesisArgs {
   double retry_pregrasp = RetryOptions{}.max_pregrasp_distance;
   std::string retry_check = "simulator";
   double retry_closing_move = RetryOptions{}.max_closing_displacement;
-  double retry_closing_turn_degrees = RetryOptions{}.max_closing_rotation * 180.0 / 3.14159265358979323846;
+  double retry_closing_turn_degrees = RetryOptions{}.max_closing_rotation * 180.0 / std::numbers::pi;
   std::vector<std::string> ipopt_options, nlopt_options, weights;
 
   /// --solid mesh+pieces: grasps made against the mesh united with its convex pieces.

@@ -129,6 +129,12 @@ SynthesisTarget load_synthesis_target(const std::string& source, const std::stri
 struct SimulatedPenetrationCheck::State {
   SimScene scene;
   tbb::enumerable_thread_specific<std::unique_ptr<SimData>> data;  // one mjData per thread
+
+  SimData& local_data() {
+    std::unique_ptr<SimData>& local = data.local();
+    if (!local) local = std::make_unique<SimData>(scene);
+    return *local;
+  }
 };
 
 SimulatedPenetrationCheck::SimulatedPenetrationCheck(const HandModel& hand, const ObjectModel& object)
@@ -137,21 +143,17 @@ SimulatedPenetrationCheck::SimulatedPenetrationCheck(const HandModel& hand, cons
 SimulatedPenetrationCheck::~SimulatedPenetrationCheck() = default;
 
 SimulatedDepths SimulatedPenetrationCheck::depths(const Eigen::VectorXd& q_full) const {
-  std::unique_ptr<SimData>& data = state_->data.local();
-  if (!data) data = std::make_unique<SimData>(state_->scene);
-  const PenetrationDepths depths = penetration_depths(state_->scene, *data, q_full);
+  const PenetrationDepths depths = penetration_depths(state_->scene, state_->local_data(), q_full);
   return {depths.object, depths.self};
 }
 
 SimulatedClosing SimulatedPenetrationCheck::closing(const Eigen::VectorXd& q_full,
                                                     const Eigen::VectorXd& q_pregrasp,
                                                     const Eigen::VectorXd& q_squeeze) const {
-  std::unique_ptr<SimData>& data = state_->data.local();
-  if (!data) data = std::make_unique<SimData>(state_->scene);
   ValidateOptions options;
   options.closing_only = true;
   const ControllerTargets poses{q_pregrasp, q_squeeze};
-  const GraspResult r = validate_grasp(state_->scene, *data, q_full, options, &poses);
+  const GraspResult r = validate_grasp(state_->scene, state_->local_data(), q_full, options, &poses);
   const bool failed =
       !r.failure.empty() || !std::isfinite(r.closing_displacement) || !std::isfinite(r.closing_rotation);
   return {r.closing_displacement, r.closing_rotation, failed};

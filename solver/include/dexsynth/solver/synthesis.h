@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -125,7 +126,7 @@ struct RetryOptions {
   /// dataset's SynthesisTarget::prepare_retries makes it where both are > 0 and simulator_depths is on).
   /// 0: not checked.
   double max_closing_displacement = 0.01;
-  double max_closing_rotation = 10.0 * 3.14159265358979323846 / 180.0;
+  double max_closing_rotation = 10.0 * std::numbers::pi / 180.0;
   bool checks_closing() const { return max_closing_displacement > 0.0 && max_closing_rotation > 0.0; }
 };
 
